@@ -1,0 +1,132 @@
+# surfsph: the full study (Jalali Farahani et al., GPUSPH rip-current study of Drønen et al. 2002).
+# Every key is described, with units, default and allowed range, in workflow/schemas/config.schema.yaml
+# and config/README.md.  Tags: [seed] stated in the seed paper; [methods] default of
+# ../shared/reference/methods.md; [assumed] our reading where the paper is silent (listed in README.md).
+#
+# A case may override any global section through `overrides:` (deep-merged over the sections below).
+
+# Which cases `snakemake` runs by default (rule all).
+run_cases: [test1a, test3, test3_bar2d, test3_channel2d]
+
+cases:
+  test1a:
+    description: "Drønen test 1A: 0.15 m still-water depth over the bar crest [seed]"
+    crest_depth_m: 0.15          # [seed]
+    particle_spacings_m: [0.02]  # [seed] resolution of the seed's main run
+    dimensions: 3
+  test3:
+    description: "Drønen test 3*: 0.10 m over the crest, the seed's resolution study [seed]"
+    crest_depth_m: 0.10                      # [seed]
+    particle_spacings_m: [0.02, 0.03, 0.04]  # [seed]
+    dimensions: 3
+  test3_bar2d:
+    description: "2D (x-z) check of test 3* along the bar centreline y = 1.5 m (wave height, breaking)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.02]
+    dimensions: 2
+    line_y_m: 1.5               # [assumed] bar centreline
+  test3_channel2d:
+    description: "2D (x-z) check of test 3* along the rip-channel centreline y = 3.5 m"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.02]
+    dimensions: 2
+    line_y_m: 3.5               # [assumed] channel centreline
+
+geometry:
+  tank_width_m: 4.0               # [seed] side walls are symmetry lines of a full rip system
+  bar_seaward_edge_x_m: 8.0       # [seed] "about 8 m" piston-to-bar distance; [assumed] exactly 8.0
+  bar_length_m: 4.8               # [seed] cross-shore length of bar and channel section
+  bar_width_m: 3.0                # [seed] longshore width of the bar (0 <= y <= 3)
+  bar_height_m: 0.13              # [seed]
+  base_slope: 0.037037037037      # [seed] 1/27 under bar and channel; [assumed] both share one base ramp
+  trough_length_m: 1.9            # [seed]; [assumed] flat trough at the channel's shoreward elevation
+  beach_slope: 0.0588235294118    # [seed] 1/17
+  beach_top_above_swl_m: 0.3      # [assumed] beach modelled up to 0.3 m above still water
+  bar_face_slope: 0.5             # [assumed] 1:2 (rise/run) ramps on the bar's faces, centred on the nominal edges
+  bathymetry_output_spacing_m: 0.02  # spacing of the bathymetry.nc grid (output only)
+
+waves:
+  height_m: 0.19                  # [seed]
+  period_s: 1.5                   # [seed]
+  piston_x_m: 0.0                 # frame origin at the piston's mean position
+  ramp_periods: 3.0               # [methods] smooth start over 3 periods
+  second_order: false             # [methods] Madsen (1971) correction off by default
+
+physics:
+  gravity_m_s2: 9.81
+  reference_density_kg_m3: 1000.0
+  tait_exponent: 7.0              # [methods]
+  sound_speed_factor: 10.0        # [methods] c0 = factor * max(sqrt(2 g H_fall), U_max)
+  smoothing_length_ratio: 1.3     # [seed] h = 1.3 dx, Wendland C2
+  laminar_viscosity_m2_s: 1.0e-6  # [methods]
+  sps:
+    enabled: true                 # [seed] Smagorinsky SPS
+    smagorinsky_constant: 0.12    # [methods]
+    isotropic_constant: 0.0066    # [methods]
+  artificial_viscosity_alpha: 0.0 # [methods] off by default
+  delta_sph_coefficient: 0.0      # [methods] off by default (0.1 when used)
+  boundary_spacing_ratio: 3.0     # [seed] beta = dx / d_b
+  boundary_force_coefficient_2d: 0.62  # k_MK in K = k_MK g D, calibrated on the 2D hydrostatic tank (README)
+  boundary_force_coefficient_3d: 0.19  # k_MK for 3D scenes, calibrated on the 3D hydrostatic tank (README)
+  boundary_force_depth: local     # [assumed] D = local still-water depth at the boundary particle ("uniform": scene depth, the seed's k = gD)
+  boundary_depth_floor_ratio: 0.2 # [assumed] with "local", D is at least this fraction of the scene depth
+  shepard_interval_steps: 20      # [seed]; 0 switches the filter off
+  integrator: predictor_corrector # [methods]; or "verlet" (one force evaluation per step)
+  cfl_factor: 0.3                 # [methods]
+  neighbour_rebuild_interval_steps: 10  # [seed]
+  neighbour_skin_ratio: 0.1       # [assumed] Verlet skin as a fraction of the support radius 2h
+  limits:
+    density_ratio_min: 0.7        # [methods]
+    density_ratio_max: 1.3        # [methods]
+    dt_floor_ratio: 1.0e-3        # [methods] stop when dt < ratio * initial dt
+    mach_warning: 0.1             # [methods] warn when max|v|/c0 exceeds this
+    mach_limit: 0.5               # [assumed] stop when max|v|/c0 exceeds this
+    wall_tolerance_ratio: 0.5     # [assumed] a particle beyond a wall or the bed by this many dx has crossed it
+
+run:
+  duration_s: 40.0                # [seed] snapshots to 40 s (about 27 waves)
+  probe_samples_per_period: 20    # [methods] probe interval T/20
+  segment_samples: 20             # probe samples per raw segment file (bounded memory)
+  checkpoint_interval_wall_s: 900 # checkpoint at least this often (wall clock) and at the end
+  diagnostics_interval_steps: 200
+  progress_interval_wall_s: 30
+
+probes:
+  vertical_spacing_m: 0.02        # [assumed] spacing of nodes along each column
+  first_node_height_ratio: 1.0    # [assumed] lowest node this many particle spacings above the bed
+  top_above_swl_m: 0.2            # [assumed] nodes up to 0.2 m above still water (above the highest crest)
+  grid:                           # (a) columns for depth averaging over the surf zone
+    x_min_m: 7.0
+    x_max_m: 18.5               # [assumed] to near the test-3 shoreline (x = 18.6 m)
+    y_min_m: 0.1
+    y_max_m: 3.9
+    spacing_x_m: 0.2
+    spacing_y_m: 0.2
+  transect:                       # (b) [seed] x = 11.4 m across the channel
+    x_m: 11.4
+    y_min_m: 3.0
+    y_max_m: 3.95                 # [assumed] last column 0.05 m from the side wall
+    spacing_y_m: 0.05
+  profiles:                       # (c) [assumed] stations of seed Fig. 10 (bar, channel, near shore)
+    - {name: bar_seaward, x_m: 10.0, y_m: 1.5}
+    - {name: bar_crest, x_m: 12.4, y_m: 1.5}
+    - {name: channel_seaward, x_m: 10.0, y_m: 3.5}
+    - {name: channel_mid, x_m: 11.4, y_m: 3.5}
+    - {name: trough_bar, x_m: 13.7, y_m: 1.5}
+    - {name: trough_channel, x_m: 13.7, y_m: 3.5}
+    - {name: near_shore, x_m: 15.5, y_m: 2.0}
+  gauges:                         # (d) water-level gauges along the bar and channel centrelines
+    x_min_m: 0.5
+    x_max_m: 17.0
+    spacing_x_m: 0.25
+    lines_y_m: [1.5, 3.5]
+
+averaging:
+  spinup_periods: 10              # [seed] at least 10 waves discarded
+  wet_threshold: 0.5              # [methods] kernel completeness above which a node is wet
+  one_third_depth_fraction: 0.3333333333  # [seed] Drønen's measurement height (fraction of local depth)
+  windows:                        # whole wave periods ending at end_s
+    - {name: t20, end_s: 20.0, periods: 1}   # [seed] Fig. 8 top
+    - {name: t40, end_s: 40.0, periods: 1}   # [seed] Fig. 8 bottom
+    - {name: last10, end_s: 40.0, periods: 10}
+  primary_window: last10          # window used for findings, comparisons and study charts

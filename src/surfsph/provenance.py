@@ -1,0 +1,66 @@
+"""Provenance for every output: package version, config hash, git revision, history line."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import functools
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+from . import __version__
+
+
+@functools.lru_cache(maxsize=1)
+def git_revision() -> str:
+    """The git revision of the source tree (with '-dirty' when modified), or 'unknown'."""
+    here = Path(__file__).resolve().parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                             text=True, timeout=5, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, timeout=5, check=True).stdout.strip()
+        return rev + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def history_line(command: list[str] | None = None) -> str:
+    """A CF ``history`` line: UTC timestamp and the command that made the file."""
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    cmd = " ".join(shlex.quote(a) for a in (command if command is not None else sys.argv))
+    return f"{stamp}: {cmd}"
+
+
+def global_attributes(title: str, config_hash: str, *, particle_spacing_m: float | None = None,
+                      previous_history: str | None = None, comment: str = "",
+                      command: list[str] | None = None) -> dict[str, str]:
+    """CF-1.11 global attributes shared by every netCDF file the pipeline writes.
+
+    Each stage prepends its own timestamped line to ``history`` (CF convention).
+    """
+    source = f"surfsph {__version__} (weakly compressible SPH, Numba)"
+    if particle_spacing_m is not None:
+        source += f", particle spacing {particle_spacing_m:g} m"
+    history = history_line(command)
+    if previous_history:
+        history = history + "\n" + previous_history
+    attrs = {
+        "Conventions": "CF-1.11",
+        "title": title,
+        "institution": "surfsph developers",
+        "source": source,
+        "references": ("Jalali Farahani, Dalrymple, Herault & Bilotta, Numerical investigation of "
+                       "wave-induced mean flows in the surf zone using the SPH method; Droenen et al. "
+                       "(2002), Coastal Engineering 45, 223-238"),
+        "history": history,
+        "surfsph_version": __version__,
+        "config_hash": config_hash,
+        "git_revision": git_revision(),
+    }
+    if comment:
+        attrs["comment"] = comment
+    if particle_spacing_m is not None:
+        attrs["particle_spacing_m"] = f"{particle_spacing_m:g}"
+    return attrs

@@ -1,0 +1,101 @@
+"""Running one case at one resolution: scene + probes + solver + checkpoints (rule ``simulate``).
+
+Run directory layout: see docs/DESIGN.md ("Solver run directory").
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+import numba
+
+from . import __version__
+from .atomic import write_text_atomic
+from .config import config_hash
+from .errors import DataError
+from .probes import ProbeLayout, ProbeSampler, build_layout
+from .provenance import git_revision
+from .scene import build_scene
+from .sph import runner
+
+log = logging.getLogger("surfsph.run")
+
+
+def checkpoint_hash(case_cfg: dict, particle_spacing_m: float) -> str:
+    """Hash of everything that shapes the solver state (not the run length or reporting rates),
+    so that a checkpoint can be continued to a longer duration but never into a different scene."""
+    run = case_cfg["run"]
+    frag = {"case": {k: case_cfg.get(k) for k in ("crest_depth_m", "dimensions", "line_y_m")},
+            "dx": particle_spacing_m, "geometry": case_cfg["geometry"], "waves": case_cfg["waves"],
+            "physics": case_cfg["physics"], "probes": case_cfg["probes"],
+            "probe_samples_per_period": run["probe_samples_per_period"], "version": __version__}
+    return config_hash(frag)
+
+
+def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: float,
+             stop_after_wall_s: float | None = None) -> dict:
+    """Build, resume if possible, and run a case to ``duration_s``; returns the run summary."""
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    run_cfg = case_cfg["run"]
+    period = case_cfg["waves"]["period_s"]
+    sample_interval = period / run_cfg["probe_samples_per_period"]
+    ckpt_hash = checkpoint_hash(case_cfg, particle_spacing_m)
+    t_build = time.perf_counter()
+    scene = build_scene(case_cfg, particle_spacing_m, sample_interval_s=sample_interval)
+    sim = scene.simulation
+    layout = build_layout(case_cfg, particle_spacing_m, scene.bed_fn, scene.still_water_level_m)
+    layout_path = run_dir / "layout.npz"
+    checkpoint_path = run_dir / "checkpoint.npz"
+    if layout_path.exists():
+        try:
+            same = ProbeLayout.load(layout_path).digest() == layout.digest()
+        except DataError:
+            same = False
+        if not same:
+            if checkpoint_path.exists():
+                raise DataError(f"{layout_path} does not match the configured probe layout but a checkpoint "
+                                f"exists; delete {run_dir} to start this run again")
+            layout.save(layout_path)
+    else:
+        layout.save(layout_path)
+    counts = dict(scene.counts, probe_nodes=int(layout.n_nodes), probes=layout.summary(),
+                  numba_threads=numba.get_num_threads(), checkpoint_hash=ckpt_hash)
+    write_text_atomic(run_dir / "scene.json", json.dumps(counts, indent=2, default=str))
+    log.info("scene %s dx %g m: %d fluid, %d fixed boundary, %d piston particles, %d probe nodes, c0 %.2f m/s",
+             case_cfg["name"], particle_spacing_m, counts["n_fluid"], counts["n_fixed_boundary"],
+             counts["n_piston"], counts["probe_nodes"], counts["reference_sound_speed_m_s"])
+    for w in scene.piston.warnings:
+        log.warning(w)
+    sampler = ProbeSampler(layout, sim.grid, sim.settings.smoothing_length_m, run_dir,
+                           run_cfg["segment_samples"], case_cfg["averaging"]["wet_threshold"])
+    sim.add_sampler(sampler)
+    diagnostics = runner.DiagnosticsLog(run_dir / "diagnostics.csv")
+    resumed = runner.resume_if_possible(sim, checkpoint_path, ckpt_hash, diagnostics)
+    build_s = time.perf_counter() - t_build
+    step0, t_sim0 = sim.step, sim.time_s
+    t0 = time.perf_counter()
+    complete = runner.run(sim, duration_s, checkpoint_path=checkpoint_path, config_hash=ckpt_hash,
+                          checkpoint_interval_wall_s=run_cfg["checkpoint_interval_wall_s"],
+                          diagnostics=diagnostics, diagnostics_interval_steps=run_cfg["diagnostics_interval_steps"],
+                          progress_interval_wall_s=run_cfg["progress_interval_wall_s"],
+                          stop_after_wall_s=stop_after_wall_s)
+    wall = time.perf_counter() - t0
+    steps = sim.step - step0
+    n_particles = counts["n_fluid"]
+    summary = {
+        "case": case_cfg["name"], "particle_spacing_m": particle_spacing_m, "dimensions": scene.dim,
+        "complete": bool(complete), "resumed": resumed, "time_s": sim.time_s, "steps": sim.step,
+        "samples": sim.next_sample_index, "sample_interval_s": sample_interval,
+        "this_invocation": {"wall_s": wall, "build_s": build_s, "steps": steps,
+                            "simulated_s": sim.time_s - t_sim0,
+                            "wall_s_per_simulated_s": wall / max(sim.time_s - t_sim0, 1e-12),
+                            "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1)},
+        "counts": counts, "surfsph_version": __version__, "git_revision": git_revision(),
+    }
+    if complete:
+        write_text_atomic(run_dir / "complete.json", json.dumps(summary, indent=2, default=str))
+    return summary

@@ -1,0 +1,145 @@
+"""Time integration kernels (methods.md §7) and the per-step failure checks (methods.md §12).
+
+Predictor-corrector (GPUSPH):
+    v* = vⁿ + (Δt/2) fⁿ,  x* = xⁿ + (Δt/2) vⁿ,  ρ* = ρⁿ + (Δt/2) ρ̇ⁿ;   forces at *;
+    x^{n+1} = xⁿ + Δt (vⁿ + (Δt/2) f*),  v^{n+1} = vⁿ + Δt f*,  ρ^{n+1} = ρⁿ + Δt ρ̇*.
+Verlet (Monaghan 1989, as in DualSPHysics; one force evaluation per step):
+    v^{n+1} = v^{n−1} + 2Δt fⁿ,  x^{n+1} = xⁿ + Δt vⁿ + ½Δt² fⁿ,  ρ^{n+1} = ρ^{n−1} + 2Δt ρ̇ⁿ,
+    with the first-order step v^{n+1} = vⁿ + Δt fⁿ, ρ^{n+1} = ρⁿ + Δt ρ̇ⁿ every N steps to keep the
+    two interleaved solutions together.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True, parallel=True)
+def predictor(pos, vel, rho, acc, drho, half_dt, pos_out, vel_out, rho_out):
+    """x* = x + (Δt/2) v, v* = v + (Δt/2) f, ρ* = ρ + (Δt/2) ρ̇."""
+    n, dim = pos.shape
+    for i in prange(n):
+        for k in range(dim):
+            pos_out[i, k] = pos[i, k] + half_dt * vel[i, k]
+            vel_out[i, k] = vel[i, k] + half_dt * acc[i, k]
+        rho_out[i] = rho[i] + half_dt * drho[i]
+
+
+@njit(cache=True, parallel=True)
+def corrector(pos, vel, rho, acc_star, drho_star, dt):
+    """In place: x += Δt (v + (Δt/2) f*), v += Δt f*, ρ += Δt ρ̇* (GPUSPH predictor-corrector)."""
+    n, dim = pos.shape
+    half_dt = 0.5 * dt
+    for i in prange(n):
+        for k in range(dim):
+            pos[i, k] += dt * (vel[i, k] + half_dt * acc_star[i, k])
+            vel[i, k] += dt * acc_star[i, k]
+        rho[i] += dt * drho_star[i]
+
+
+@njit(cache=True, parallel=True)
+def verlet_step(pos, vel, rho, vel_prev, rho_prev, acc, drho, dt, first_order):
+    """In place Verlet update; (vel_prev, rho_prev) become the old (vⁿ, ρⁿ)."""
+    n, dim = pos.shape
+    for i in prange(n):
+        for k in range(dim):
+            v_old = vel[i, k]
+            pos[i, k] += dt * v_old + 0.5 * dt * dt * acc[i, k]
+            if first_order:
+                vel[i, k] = v_old + dt * acc[i, k]
+            else:
+                vel[i, k] = vel_prev[i, k] + 2.0 * dt * acc[i, k]
+            vel_prev[i, k] = v_old
+        r_old = rho[i]
+        if first_order:
+            rho[i] = r_old + dt * drho[i]
+        else:
+            rho[i] = rho_prev[i] + 2.0 * dt * drho[i]
+        rho_prev[i] = r_old
+
+
+# failure codes (methods.md §12)
+OK = 0
+NOT_FINITE = 1
+DENSITY_LOW = 2
+DENSITY_HIGH = 3
+OUTSIDE_DOMAIN = 4
+THROUGH_WALL = 5
+BELOW_BED = 6
+FAILURE_NAMES = {NOT_FINITE: "non-finite position, velocity or density",
+                 DENSITY_LOW: "density below its limit", DENSITY_HIGH: "density above its limit",
+                 OUTSIDE_DOMAIN: "particle left the domain box", THROUGH_WALL: "particle crossed a wall",
+                 BELOW_BED: "particle went through the bed"}
+
+
+@njit(cache=True, inline="always")
+def bed_height(x, y, bed_heights, bed_origin_x, bed_origin_y, bed_spacing):
+    """Bilinear interpolation of a bed height field z_b(x, y) sampled on a regular grid (nx, ny)."""
+    nx, ny = bed_heights.shape
+    fx = (x - bed_origin_x) / bed_spacing
+    fy = (y - bed_origin_y) / bed_spacing if ny > 1 else 0.0
+    ix = min(max(int(math.floor(fx)), 0), nx - 2)
+    tx = min(max(fx - ix, 0.0), 1.0)
+    if ny == 1:
+        return bed_heights[ix, 0] * (1.0 - tx) + bed_heights[ix + 1, 0] * tx
+    iy = min(max(int(math.floor(fy)), 0), ny - 2)
+    ty = min(max(fy - iy, 0.0), 1.0)
+    return ((bed_heights[ix, iy] * (1.0 - tx) + bed_heights[ix + 1, iy] * tx) * (1.0 - ty)
+            + (bed_heights[ix, iy + 1] * (1.0 - tx) + bed_heights[ix + 1, iy + 1] * tx) * ty)
+
+
+@njit(cache=True, parallel=True)
+def check_particles(pos, vel, rho, rho_min, rho_max, box_lower, box_upper, planes, tolerance,
+                    bed_heights, bed_origin_x, bed_origin_y, bed_spacing, codes):
+    """Per-particle failure code (0 = fine).  ``planes`` rows are (point (d), unit normal into the fluid (d));
+    a particle whose signed distance to any plane is below −tolerance has crossed it; likewise for the
+    bed height field (skipped when ``bed_heights`` is empty).  Returns the number of bad particles."""
+    n, dim = pos.shape
+    bad = 0
+    use_bed = bed_heights.shape[0] > 1
+    for i in prange(n):
+        code = 0
+        finite = math.isfinite(rho[i])
+        for k in range(dim):
+            finite = finite and math.isfinite(pos[i, k]) and math.isfinite(vel[i, k])
+        if not finite:
+            code = NOT_FINITE
+        elif rho[i] < rho_min:
+            code = DENSITY_LOW
+        elif rho[i] > rho_max:
+            code = DENSITY_HIGH
+        else:
+            for k in range(dim):
+                if pos[i, k] < box_lower[k] or pos[i, k] > box_upper[k]:
+                    code = OUTSIDE_DOMAIN
+            if code == 0:
+                for p in range(planes.shape[0]):
+                    s = 0.0
+                    for k in range(dim):
+                        s += (pos[i, k] - planes[p, k]) * planes[p, dim + k]
+                    if s < -tolerance:
+                        code = THROUGH_WALL
+            if code == 0 and use_bed:
+                y = pos[i, 1] if dim == 3 else 0.0
+                zb = bed_height(pos[i, 0], y, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+                if pos[i, dim - 1] < zb - tolerance:
+                    code = BELOW_BED
+        codes[i] = code
+        if code != 0:
+            bad += 1
+    return bad
+
+
+@njit(cache=True, parallel=True)
+def max_speed(vel):
+    n, dim = vel.shape
+    out = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        for k in range(dim):
+            s += vel[i, k] * vel[i, k]
+        out[i] = s
+    return math.sqrt(out.max()) if n else 0.0

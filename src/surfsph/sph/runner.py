@@ -1,0 +1,129 @@
+"""The run loop: stepping to t_end with samples, checkpoints, diagnostics and progress.
+
+Restartable: checkpoints are taken right after a neighbour rebuild (so a restart, which rebuilds,
+continues bitwise identically with the same thread count), at least every
+``checkpoint_interval_wall_s`` of wall time and at the end.  Samplers are flushed before each
+checkpoint, so the checkpoint's ``next_sample_index`` is exactly what is on disk.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+import os
+import time as _time
+from pathlib import Path
+
+from .checkpoint import load_checkpoint, save_checkpoint
+from .solver import ProgressReporter, Simulation
+
+log = logging.getLogger("surfsph.solver")
+
+DIAGNOSTIC_FIELDS = ("step", "time_s", "dt_s", "n_fluid", "n_fixed_boundary", "n_moving_boundary", "mach",
+                     "density_min_kg_m3", "density_max_kg_m3", "kinetic_energy_j", "potential_energy_j",
+                     "total_mass_kg", "total_volume_m3", "n_rebuilds")
+
+
+class DiagnosticsLog:
+    """Append-only CSV of solver diagnostics; on restart rows after the checkpoint's step are dropped."""
+
+    def __init__(self, path: str | Path | None):
+        self.path = Path(path) if path else None
+
+    def truncate_after(self, step: int) -> None:
+        if not self.path or not self.path.exists():
+            return
+        with open(self.path, newline="") as fh:
+            rows = [r for r in csv.DictReader(fh) if r.get("step", "").isdigit() and int(r["step"]) <= step]
+        tmp = self.path.with_suffix(".csv.tmp")
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=DIAGNOSTIC_FIELDS)
+            w.writeheader()
+            w.writerows(rows)
+        os.replace(tmp, self.path)
+
+    def write(self, row: dict) -> None:
+        if not self.path:
+            return
+        new = not self.path.exists()
+        with open(self.path, "a", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=DIAGNOSTIC_FIELDS, extrasaction="ignore")
+            if new:
+                w.writeheader()
+            w.writerow(row)
+
+
+def resume_if_possible(sim: Simulation, checkpoint_path: str | Path | None, config_hash: str,
+                       diagnostics: DiagnosticsLog | None = None) -> bool:
+    """Restore ``sim`` from its checkpoint when one exists (refusing a corrupt or mismatched one)."""
+    if not checkpoint_path or not Path(checkpoint_path).exists():
+        for sampler in sim.samplers:
+            sampler.resume(0)
+        return False
+    state = load_checkpoint(checkpoint_path, config_hash)
+    try:
+        sim.restore(state)
+    except (KeyError, ValueError) as exc:
+        from ..errors import DataError
+        raise DataError(f"checkpoint {checkpoint_path} does not match this scene ({exc}); delete it to "
+                        f"start the run from the beginning") from None
+    for sampler in sim.samplers:
+        sampler.resume(sim.next_sample_index)
+    if diagnostics:
+        diagnostics.truncate_after(sim.step)
+    log.info("resumed from %s at t = %.4f s, step %d, sample %d", checkpoint_path, sim.time_s, sim.step,
+             sim.next_sample_index)
+    return True
+
+
+def write_checkpoint(sim: Simulation, checkpoint_path, config_hash: str) -> None:
+    for sampler in sim.samplers:
+        sampler.flush()
+    save_checkpoint(checkpoint_path, sim.state(), config_hash)
+
+
+def run(sim: Simulation, t_end_s: float, *, checkpoint_path=None, config_hash: str = "",
+        checkpoint_interval_wall_s: float = 900.0, diagnostics: DiagnosticsLog | None = None,
+        diagnostics_interval_steps: int = 200, progress_interval_wall_s: float = 30.0,
+        stop_after_wall_s: float | None = None, stop_at_step: int | None = None) -> bool:
+    """Advance ``sim`` to ``t_end_s``.  Returns True when t_end was reached.
+
+    ``stop_after_wall_s`` / ``stop_at_step`` end the call early (after a checkpoint) — used by tests
+    and by batch systems with wall-time limits.
+    """
+    progress = ProgressReporter(t_end_s, progress_interval_wall_s)
+    eps = 1e-12 * max(1.0, t_end_s)
+    if sim.samplers and sim.next_sample_index == 0 and sim.sample_interval_s:
+        sim.sample_now()
+    if diagnostics and sim.step == 0:
+        diagnostics.truncate_after(-1)
+        diagnostics.write(sim.diagnostics())
+    started = last_checkpoint = _time.monotonic()
+    while sim.time_s < t_end_s - eps:
+        rebuilt = sim.begin_step()
+        if rebuilt and checkpoint_path:
+            now = _time.monotonic()
+            stop_now = ((stop_after_wall_s is not None and now - started >= stop_after_wall_s)
+                        or (stop_at_step is not None and sim.step >= stop_at_step))
+            if now - last_checkpoint >= checkpoint_interval_wall_s or stop_now:
+                write_checkpoint(sim, checkpoint_path, config_hash)
+                last_checkpoint = now
+                log.info("checkpoint at t = %.4f s, step %d", sim.time_s, sim.step)
+            if stop_now:
+                return False
+        sim.advance(t_end_s)
+        if sim.sample_interval_s and sim.time_s >= sim.next_sample_time() - eps:
+            sim.sample_now()
+        if diagnostics and sim.step % diagnostics_interval_steps == 0:
+            diagnostics.write(sim.diagnostics())
+        progress(sim)
+    if diagnostics:
+        diagnostics.write(sim.diagnostics())
+    if checkpoint_path:
+        sim.rebuild()
+        write_checkpoint(sim, checkpoint_path, config_hash)
+    else:
+        for sampler in sim.samplers:
+            sampler.flush()
+    progress(sim, force=True)
+    return True

@@ -1,0 +1,492 @@
+"""The WCSPH simulation object: state, neighbour rebuilds, time stepping, diagnostics, checks.
+
+Scene-agnostic: a scene supplies fluid particles, fixed boundary particles, optional moving
+(prescribed-motion) boundary particles with a displacement function of time, the domain box, the
+walls used by the crossing check, and samplers.  See methods.md §1-9, §12.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..errors import SimulationUnstable
+from . import forces, integrate, kernels, neighbours
+from .cells import CellGrid, sort_points
+
+log = logging.getLogger("surfsph.solver")
+
+
+@dataclass
+class SolverSettings:
+    """Numerical settings (methods.md defaults come from config physics:)."""
+
+    dim: int
+    particle_spacing_m: float
+    smoothing_length_m: float
+    reference_density_kg_m3: float
+    tait_exponent: float
+    reference_sound_speed_m_s: float
+    gravity_m_s2: float
+    laminar_viscosity_m2_s: float
+    sps_enabled: bool
+    smagorinsky_constant: float
+    isotropic_constant: float
+    artificial_viscosity_alpha: float
+    delta_sph_coefficient: float
+    boundary_spacing_ratio: float
+    boundary_force_coefficient: float
+    boundary_depth_m: float
+    still_water_level_m: float
+    shepard_interval_steps: int
+    integrator: str
+    cfl_factor: float
+    neighbour_rebuild_interval_steps: int
+    neighbour_skin_m: float
+    density_ratio_min: float = 0.7
+    density_ratio_max: float = 1.3
+    dt_floor_ratio: float = 1e-3
+    mach_warning: float = 0.1
+    mach_limit: float = 0.5
+    wall_tolerance_m: float = 0.0
+    verlet_correction_interval_steps: int = 40
+    boundary_force_depth: str = "local"
+    boundary_depth_floor_m: float = 0.0
+
+    @classmethod
+    def from_config(cls, physics: dict, dim: int, particle_spacing_m: float, depth_m: float,
+                    fall_height_m: float, still_water_level_m: float,
+                    max_velocity_m_s: float = 0.0) -> "SolverSettings":
+        """Settings from the config's ``physics`` section for a scene of still-water depth ``depth_m``.
+
+        c0 = factor · max(√(2 g H_fall), U_max) (methods.md §2); K = k_MK g D (seed eq. 3).
+        """
+        g = physics["gravity_m_s2"]
+        h = physics["smoothing_length_ratio"] * particle_spacing_m
+        c0 = kernels.reference_sound_speed(g, fall_height_m, max_velocity_m_s, physics["sound_speed_factor"])
+        lim = physics["limits"]
+        return cls(
+            dim=dim, particle_spacing_m=particle_spacing_m, smoothing_length_m=h,
+            reference_density_kg_m3=physics["reference_density_kg_m3"],
+            tait_exponent=physics["tait_exponent"], reference_sound_speed_m_s=c0, gravity_m_s2=g,
+            laminar_viscosity_m2_s=physics["laminar_viscosity_m2_s"],
+            sps_enabled=bool(physics["sps"]["enabled"]),
+            smagorinsky_constant=physics["sps"]["smagorinsky_constant"],
+            isotropic_constant=physics["sps"]["isotropic_constant"],
+            artificial_viscosity_alpha=physics["artificial_viscosity_alpha"],
+            delta_sph_coefficient=physics["delta_sph_coefficient"],
+            boundary_spacing_ratio=physics["boundary_spacing_ratio"],
+            boundary_force_coefficient=physics[f"boundary_force_coefficient_{dim}d"],
+            boundary_depth_m=depth_m, still_water_level_m=still_water_level_m,
+            boundary_force_depth=physics.get("boundary_force_depth", "local"),
+            boundary_depth_floor_m=physics.get("boundary_depth_floor_ratio", 0.2) * depth_m,
+            shepard_interval_steps=int(physics["shepard_interval_steps"]),
+            integrator=physics["integrator"], cfl_factor=physics["cfl_factor"],
+            neighbour_rebuild_interval_steps=int(physics["neighbour_rebuild_interval_steps"]),
+            neighbour_skin_m=physics["neighbour_skin_ratio"] * 2.0 * h,
+            density_ratio_min=lim["density_ratio_min"], density_ratio_max=lim["density_ratio_max"],
+            dt_floor_ratio=lim["dt_floor_ratio"], mach_warning=lim["mach_warning"],
+            mach_limit=lim["mach_limit"],
+            wall_tolerance_m=lim.get("wall_tolerance_ratio", 0.5) * particle_spacing_m,
+        )
+
+    @property
+    def support_radius_m(self) -> float:
+        return 2.0 * self.smoothing_length_m
+
+    @property
+    def tait_stiffness_pa(self) -> float:
+        return kernels.tait_stiffness(self.reference_density_kg_m3, self.reference_sound_speed_m_s,
+                                      self.tait_exponent)
+
+    def boundary_coefficients(self, boundary_positions: np.ndarray) -> np.ndarray:
+        """K_k/β for each boundary particle, K = k_MK g D (Monaghan & Kajtar 2009; seed eq. 3).
+
+        ``boundary_force_depth = "uniform"``: D is the still-water depth of the scene for every
+        particle (the seed's k = gD).  ``"local"``: D is the still-water depth at the boundary
+        particle, SWL − z_k, floored at ``boundary_depth_floor_m`` — the wall then balances the
+        hydrostatic pressure deficit of the truncated kernel at every depth instead of pushing the
+        fluid off the walls near the free surface (measured in the README's calibration section).
+        """
+        z = np.asarray(boundary_positions)[:, -1] if len(boundary_positions) else np.zeros(0)
+        if self.boundary_force_depth == "uniform":
+            depth = np.full(z.shape, self.boundary_depth_m)
+        else:
+            depth = np.maximum(self.still_water_level_m - z, self.boundary_depth_floor_m)
+        return self.boundary_force_coefficient * self.gravity_m_s2 * depth / self.boundary_spacing_ratio
+
+
+@dataclass
+class Walls:
+    """Surfaces the crossing check knows: planes (point, unit normal into the fluid) and an optional
+    bed height field z_b(x, y) sampled on a regular grid (3D: (nx, ny); 2D: (nx, 1))."""
+
+    planes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    bed_heights: np.ndarray = field(default_factory=lambda: np.zeros((1, 1)))
+    bed_origin_x: float = 0.0
+    bed_origin_y: float = 0.0
+    bed_spacing: float = 1.0
+    moving_plane_rows: tuple = ()   # rows of ``planes`` that move with the moving boundary (piston)
+
+
+def hydrostatic_density(elevation_m, still_water_level_m, settings: SolverSettings):
+    """ρ = ρ0 (1 + ρ0 g (SWL − z)/B)^(1/γ) (methods.md §2), so the initial column does not settle."""
+    rho0 = settings.reference_density_kg_m3
+    b = settings.tait_stiffness_pa
+    return rho0 * (1.0 + rho0 * settings.gravity_m_s2 * (still_water_level_m - np.asarray(elevation_m)) / b) \
+        ** (1.0 / settings.tait_exponent)
+
+
+class Simulation:
+    """Advances a WCSPH state.  Arrays are kept sorted by cell (reordered at each rebuild)."""
+
+    def __init__(self, settings: SolverSettings, fluid_positions, fluid_velocities, fluid_densities,
+                 fluid_masses, fixed_boundary_positions, domain_lower, domain_upper, *,
+                 moving_boundary_positions=None,
+                 moving_boundary_displacement: Callable[[float], np.ndarray] | None = None,
+                 walls: Walls | None = None, sample_interval_s: float | None = None):
+        self.settings = s = settings
+        d = s.dim
+        self.pos = np.ascontiguousarray(fluid_positions, dtype=np.float64).reshape(-1, d)
+        n = self.pos.shape[0]
+        self.vel = np.ascontiguousarray(fluid_velocities, dtype=np.float64).reshape(n, d).copy()
+        self.rho = np.ascontiguousarray(fluid_densities, dtype=np.float64).reshape(n).copy()
+        self.mass = np.ascontiguousarray(fluid_masses, dtype=np.float64).reshape(n).copy()
+        self.grid = CellGrid.covering(domain_lower, domain_upper, s.support_radius_m + s.neighbour_skin_m)
+        self.box_lower = np.asarray(domain_lower, dtype=np.float64)
+        self.box_upper = np.asarray(domain_upper, dtype=np.float64)
+        self.walls = walls or Walls(planes=np.zeros((0, 2 * d)))
+        # fixed boundary: sorted once, static cell structure
+        fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
+        order, self.fixed_cell_start = sort_points(fb, self.grid)
+        self.fixed_pos = np.ascontiguousarray(fb[order])
+        self.fixed_coef = s.boundary_coefficients(self.fixed_pos)
+        mb = (np.zeros((0, d)) if moving_boundary_positions is None
+              else np.ascontiguousarray(moving_boundary_positions, dtype=np.float64).reshape(-1, d))
+        self.moving_base = mb.copy()
+        self.moving_coef = s.boundary_coefficients(mb)
+        self.moving_displacement_fn = moving_boundary_displacement or (lambda t: np.zeros(d))
+        self.moving_pos = mb.copy()
+        self.sample_interval_s = sample_interval_s
+        self.samplers: list = []
+        # time-stepping state
+        self.time_s = 0.0
+        self.step = 0
+        self.next_sample_index = 0
+        self.dt_initial = None
+        self.steps_since_rebuild = 0
+        self.n_rebuilds = 0
+        self.vel_prev = self.vel.copy() if s.integrator == "verlet" else None
+        self.rho_prev = self.rho.copy() if s.integrator == "verlet" else None
+        # work arrays
+        self.pressure = np.empty(n)
+        self.acc = np.zeros((n, d))
+        self.drho = np.zeros(n)
+        self.max_mu = np.zeros(n)
+        self.tau = np.zeros((n, 6))
+        self.nu_t = np.zeros(n)
+        self._pos_half = np.empty((n, d))
+        self._vel_half = np.empty((n, d))
+        self._rho_half = np.empty(n)
+        self._codes = np.zeros(n, dtype=np.int8)
+        self._last_dt = None
+        self._update_moving(self.time_s)
+        self.rebuild()
+
+    # ------------------------------------------------------------------ neighbours
+    @property
+    def n_fluid(self) -> int:
+        return self.pos.shape[0]
+
+    def _update_moving(self, t: float) -> None:
+        if self.moving_base.shape[0]:
+            disp = np.asarray(self.moving_displacement_fn(t), dtype=np.float64)
+            np.add(self.moving_base, disp, out=self.moving_pos)
+            self._moving_disp = disp
+
+    def rebuild(self) -> None:
+        """Sort fluid by cell, reorder every per-particle array, rebuild the Verlet lists (§8)."""
+        s, g = self.settings, self.grid
+        order, self.cell_start = sort_points(self.pos, g)
+        if not np.array_equal(order, np.arange(order.size)):
+            for name in ("pos", "vel", "rho", "mass", "vel_prev", "rho_prev", "tau", "nu_t"):
+                arr = getattr(self, name)
+                if arr is not None:
+                    setattr(self, name, np.ascontiguousarray(arr[order]))
+        radius = s.support_radius_m + s.neighbour_skin_m
+        self.ff_start, self.ff_index = neighbours.build_list(
+            self.pos, self.pos, self.cell_start, g.origin_m, g.cell_size_m, g.shape, radius, True)
+        self.fb_start, self.fb_index = neighbours.build_list(
+            self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape, radius, False)
+        if self.moving_base.shape[0]:
+            morder, mcs = sort_points(self.moving_pos, g)
+            self.moving_base = np.ascontiguousarray(self.moving_base[morder])
+            self.moving_coef = np.ascontiguousarray(self.moving_coef[morder])
+            self.moving_pos = np.ascontiguousarray(self.moving_pos[morder])
+            self.mb_start, self.mb_index = neighbours.build_list(
+                self.pos, self.moving_pos, mcs, g.origin_m, g.cell_size_m, g.shape, radius, False)
+            self._moving_at_rebuild = self.moving_pos[0].copy()
+        else:
+            self.mb_start = np.zeros(self.n_fluid + 1, dtype=np.int64)
+            self.mb_index = np.zeros(0, dtype=np.int32)
+        self.pos_at_rebuild = self.pos.copy()
+        self.steps_since_rebuild = 0
+        self.n_rebuilds += 1
+
+    def _needs_rebuild(self, dt_next: float) -> bool:
+        s = self.settings
+        if self.steps_since_rebuild >= s.neighbour_rebuild_interval_steps:
+            return True
+        moved = neighbours.max_displacement(self.pos, self.pos_at_rebuild)
+        ahead = dt_next * (integrate.max_speed(self.vel) + dt_next * getattr(self, "_acc_max", 0.0))
+        if self.moving_base.shape[0]:
+            moved_b = float(np.linalg.norm(self.moving_pos[0] - self._moving_at_rebuild))
+            moved += moved_b + dt_next * self._moving_speed_bound(dt_next)
+        return moved + ahead > 0.5 * s.neighbour_skin_m
+
+    def _moving_speed_bound(self, dt: float) -> float:
+        a = self.moving_displacement_fn(self.time_s)
+        b = self.moving_displacement_fn(self.time_s + dt)
+        return 2.0 * float(np.linalg.norm(np.asarray(b) - np.asarray(a))) / max(dt, 1e-300)
+
+    # ------------------------------------------------------------------ physics
+    def evaluate(self, pos, vel, rho) -> None:
+        """Pressure, SPS stress and interactions for the state (pos, vel, rho) → self.acc, self.drho."""
+        s = self.settings
+        h = s.smoothing_length_m
+        alpha = kernels.wendland_normalisation(h, s.dim)
+        forces.equation_of_state(rho, s.reference_density_kg_m3, s.tait_stiffness_pa, s.tait_exponent,
+                                 self.pressure)
+        if s.sps_enabled:
+            forces.sps_stress(pos, vel, rho, self.mass, self.ff_start, self.ff_index, h, alpha,
+                              s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m,
+                              self.tau, self.nu_t)
+        forces.interactions(pos, vel, rho, self.mass, self.pressure, self.tau, self.ff_start, self.ff_index,
+                            self.fixed_pos, self.fixed_coef, self.fb_start, self.fb_index,
+                            self.moving_pos, self.moving_coef, self.mb_start, self.mb_index,
+                            h, alpha, s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
+                            s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled,
+                            s.artificial_viscosity_alpha, s.delta_sph_coefficient, s.gravity_m_s2,
+                            self.acc, self.drho, self.max_mu)
+
+    def _cfl_dt(self) -> float:
+        s = self.settings
+        return forces.time_step(self.acc, self.max_mu, self.rho, self.nu_t if s.sps_enabled else self.nu_t[:0],
+                                s.smoothing_length_m, s.reference_density_kg_m3, s.reference_sound_speed_m_s,
+                                s.tait_exponent, s.laminar_viscosity_m2_s, s.cfl_factor)
+
+    def shepard(self) -> None:
+        s = self.settings
+        h = s.smoothing_length_m
+        out = np.empty_like(self.rho)
+        forces.shepard_filter(self.pos, self.rho, self.mass, self.ff_start, self.ff_index, h,
+                              kernels.wendland_normalisation(h, s.dim), out)
+        self.rho = out
+
+    # ------------------------------------------------------------------ stepping
+    def add_sampler(self, sampler) -> None:
+        """A sampler has sample(index, t, pos, vel, rho, p, mass, cell_start) and flush()."""
+        self.samplers.append(sampler)
+
+    def next_sample_time(self) -> float:
+        return self.next_sample_index * self.sample_interval_s if self.sample_interval_s else math.inf
+
+    def sample_now(self) -> None:
+        s = self.settings
+        forces.equation_of_state(self.rho, s.reference_density_kg_m3, s.tait_stiffness_pa, s.tait_exponent,
+                                 self.pressure)
+        for sampler in self.samplers:
+            sampler.sample(self.next_sample_index, self.time_s, self.pos, self.vel, self.rho, self.pressure,
+                           self.mass, self.cell_start)
+        self.next_sample_index += 1
+
+    def begin_step(self) -> bool:
+        """Rebuild the neighbour lists if due (every N steps, or early by the skin guard).
+
+        Returns True when a rebuild happened: the only moments at which a checkpoint is taken, so
+        that a restart (which rebuilds) continues bitwise identically (a rebuild right after a
+        rebuild is the identity: the counting sort is stable).
+        """
+        dt_estimate = self._last_dt or 0.0
+        if self._needs_rebuild(dt_estimate):
+            self.rebuild()
+            return True
+        return False
+
+    def advance(self, t_end: float) -> None:
+        """Take one time step (landing exactly on the next sample time and on t_end).
+
+        Call :meth:`begin_step` first (the run loop does, checkpointing after a rebuild).
+        """
+        s = self.settings
+        self.evaluate(self.pos, self.vel, self.rho)
+        self._acc_max = float(forces._row_norms(self.acc).max()) if self.n_fluid else 0.0
+        dt = self._cfl_dt()
+        if self.dt_initial is None:
+            self.dt_initial = dt
+        if dt < s.dt_floor_ratio * self.dt_initial:
+            self._fail(f"time step {dt:.3e} s fell below its floor {s.dt_floor_ratio:g} x initial "
+                       f"{self.dt_initial:.3e} s", None)
+        t_target = min(self.next_sample_time(), t_end)
+        dt = min(dt, t_target - self.time_s)
+        if self._needs_rebuild(dt):
+            # the lists must cover this step: rebuild, then recompute the forces on the new lists
+            self.rebuild()
+            self.evaluate(self.pos, self.vel, self.rho)
+        if s.integrator == "verlet":
+            first = self.step % s.verlet_correction_interval_steps == 0
+            integrate.verlet_step(self.pos, self.vel, self.rho, self.vel_prev, self.rho_prev, self.acc,
+                                  self.drho, dt, first)
+            self._update_moving(self.time_s + dt)
+        else:
+            integrate.predictor(self.pos, self.vel, self.rho, self.acc, self.drho, 0.5 * dt,
+                                self._pos_half, self._vel_half, self._rho_half)
+            self._update_moving(self.time_s + 0.5 * dt)
+            self.evaluate(self._pos_half, self._vel_half, self._rho_half)
+            integrate.corrector(self.pos, self.vel, self.rho, self.acc, self.drho, dt)
+            self._update_moving(self.time_s + dt)
+        self.time_s += dt
+        if abs(self.time_s - t_target) <= 1e-9 * max(1.0, t_target):
+            self.time_s = t_target
+        self.step += 1
+        self.steps_since_rebuild += 1
+        self._last_dt = dt
+        self.check()
+        if s.shepard_interval_steps > 0 and self.step % s.shepard_interval_steps == 0:
+            self.shepard()
+
+    def check(self) -> None:
+        """Failure detectors of methods.md §12; raise SimulationUnstable naming step, time, particle."""
+        s = self.settings
+        rho0 = s.reference_density_kg_m3
+        w = self.walls
+        bad = integrate.check_particles(self.pos, self.vel, self.rho, s.density_ratio_min * rho0,
+                                        s.density_ratio_max * rho0, self.box_lower, self.box_upper,
+                                        self._current_planes(), s.wall_tolerance_m, w.bed_heights,
+                                        w.bed_origin_x, w.bed_origin_y, w.bed_spacing, self._codes)
+        if bad:
+            i = int(np.flatnonzero(self._codes)[0])
+            code = int(self._codes[i])
+            what = integrate.FAILURE_NAMES[code]
+            if code in (integrate.DENSITY_LOW, integrate.DENSITY_HIGH):
+                what += (f": rho = {self.rho[i]:.1f} kg/m3, allowed {s.density_ratio_min * rho0:.0f} to "
+                         f"{s.density_ratio_max * rho0:.0f}")
+            elif code == integrate.OUTSIDE_DOMAIN:
+                what += f" [{', '.join(f'{v:.3f}' for v in self.box_lower)}] to [{', '.join(f'{v:.3f}' for v in self.box_upper)}] m"
+            elif code in (integrate.THROUGH_WALL, integrate.BELOW_BED):
+                what += f" by more than {s.wall_tolerance_m:.4f} m"
+            self._fail(f"{what} ({bad} particle(s) affected)", i)
+        vmax = integrate.max_speed(self.vel)
+        mach = vmax / s.reference_sound_speed_m_s
+        if mach > s.mach_limit:
+            i = int(np.argmax(np.einsum("ij,ij->i", self.vel, self.vel)))
+            self._fail(f"max|v|/c0 = {mach:.3f} exceeds its limit {s.mach_limit:g} "
+                       f"(|v| = {vmax:.3f} m/s, c0 = {s.reference_sound_speed_m_s:.2f} m/s)", i)
+        if mach > s.mach_warning and not getattr(self, "_mach_warned", False):
+            log.warning("max|v|/c0 = %.3f exceeds %.2g at t = %.4f s (compressibility errors grow)", mach,
+                        s.mach_warning, self.time_s)
+            self._mach_warned = True
+
+    def _current_planes(self) -> np.ndarray:
+        """Wall planes at the current time: rows in ``moving_plane_rows`` follow the moving boundary."""
+        planes = self.walls.planes
+        if self.walls.moving_plane_rows and self.moving_base.shape[0]:
+            planes = planes.copy()
+            d = self.settings.dim
+            for r in self.walls.moving_plane_rows:
+                planes[r, :d] += self._moving_disp
+        return planes
+
+    def _fail(self, message: str, particle: int | None) -> None:
+        where = ""
+        if particle is not None:
+            where = (f", particle {particle} at ({', '.join(f'{v:.4f}' for v in self.pos[particle])}) m "
+                     f"moving at ({', '.join(f'{v:.3f}' for v in self.vel[particle])}) m/s")
+        raise SimulationUnstable(f"unstable at step {self.step}, t = {self.time_s:.5f} s{where}: {message}")
+
+    # ------------------------------------------------------------------ diagnostics
+    def diagnostics(self) -> dict:
+        """t, dt, counts, max|v|/c0, density range, kinetic/potential energy, mass, volume Σm/ρ."""
+        s = self.settings
+        vmax = integrate.max_speed(self.vel)
+        ke = 0.5 * float(np.sum(self.mass * np.einsum("ij,ij->i", self.vel, self.vel)))
+        pe = float(np.sum(self.mass * s.gravity_m_s2 * self.pos[:, -1]))
+        return {
+            "step": self.step, "time_s": self.time_s, "dt_s": self._last_dt or 0.0,
+            "n_fluid": self.n_fluid, "n_fixed_boundary": int(self.fixed_pos.shape[0]),
+            "n_moving_boundary": int(self.moving_base.shape[0]),
+            "mach": vmax / s.reference_sound_speed_m_s,
+            "density_min_kg_m3": float(self.rho.min()), "density_max_kg_m3": float(self.rho.max()),
+            "kinetic_energy_j": ke, "potential_energy_j": pe,
+            "total_mass_kg": float(self.mass.sum()), "total_volume_m3": float(np.sum(self.mass / self.rho)),
+            "n_rebuilds": self.n_rebuilds,
+        }
+
+    # ------------------------------------------------------------------ state for checkpoints
+    STATE_ARRAYS = ("pos", "vel", "rho", "mass", "moving_base", "vel_prev", "rho_prev")
+    STATE_SCALARS = ("time_s", "step", "next_sample_index", "dt_initial")
+
+    def state(self) -> dict:
+        out = {k: getattr(self, k) for k in self.STATE_ARRAYS if getattr(self, k) is not None}
+        for k in self.STATE_SCALARS:
+            v = getattr(self, k)
+            out[k] = np.asarray(np.nan if v is None else v)
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Load a state saved by :meth:`state` (taken right after a rebuild) and rebuild identically."""
+        for k in self.STATE_ARRAYS:
+            if getattr(self, k) is None:
+                continue
+            arr = np.ascontiguousarray(state[k])
+            if arr.shape != getattr(self, k).shape:
+                raise ValueError(f"{k}: shape {arr.shape} != {getattr(self, k).shape}")
+            setattr(self, k, arr.copy())
+        self.time_s = float(state["time_s"])
+        self.step = int(state["step"])
+        self.next_sample_index = int(state["next_sample_index"])
+        dti = float(state["dt_initial"])
+        self.dt_initial = None if math.isnan(dti) else dti
+        self._update_moving(self.time_s)
+        self.rebuild()
+
+
+class ProgressReporter:
+    """Reports simulated time, steps per second and an ETA at most every ``interval_s`` of wall time."""
+
+    def __init__(self, t_end: float, interval_s: float, label: str = ""):
+        self.t_end = t_end
+        self.interval_s = interval_s
+        self.label = label
+        self._t0 = _time.monotonic()
+        self._last = self._t0
+        self._last_step = None
+        self._last_time = None
+
+    def __call__(self, sim: Simulation, force: bool = False) -> None:
+        now = _time.monotonic()
+        if not force and now - self._last < self.interval_s:
+            return
+        if self._last_step is None:
+            self._last_step, self._last_time = sim.step, sim.time_s
+        steps = sim.step - self._last_step
+        rate = steps / max(now - self._last, 1e-9)
+        sim_rate = (sim.time_s - self._last_time) / max(now - self._last, 1e-9)
+        eta = (self.t_end - sim.time_s) / sim_rate if sim_rate > 0 else math.inf
+        eta_s = "unknown" if not math.isfinite(eta) else _fmt_duration(eta)
+        log.info("%st = %.3f / %.3f s (%.1f %%), step %d, %.1f steps/s, dt %.2e s, ETA %s",
+                 self.label, sim.time_s, self.t_end, 100.0 * sim.time_s / self.t_end if self.t_end else 100.0,
+                 sim.step, rate, sim._last_dt or 0.0, eta_s)
+        self._last, self._last_step, self._last_time = now, sim.step, sim.time_s
+
+
+def _fmt_duration(seconds: float) -> str:
+    seconds = int(seconds)
+    h, rem = divmod(seconds, 3600)
+    m, s = divmod(rem, 60)
+    return f"{h}h{m:02d}m" if h else f"{m}m{s:02d}s"

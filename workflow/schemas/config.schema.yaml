@@ -1,0 +1,554 @@
+# JSON Schema (draft 2020-12) of the surfsph study configuration (config/config.yaml and overlays).
+# One schema serves Snakemake's validate() (which fills in the `default:` values) and the surfsph CLI
+# (surfsph.config.load_config; src/surfsph/data/config.schema.yaml is a symlink to this file).
+# Every mapping has additionalProperties: false, so a misspelt key is an error, not a silent default.
+# Tags in descriptions: [seed] stated in the seed paper; [methods] default of methods.md;
+# [assumed] our reading where the paper is silent (listed in README.md).
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: surfsph study configuration
+description: Cases, geometry, waves, numerics, run control, probes and averaging of the surfsph study.
+type: object
+additionalProperties: false
+required: [run_cases, cases]
+properties:
+
+  run_cases:
+    description: Names of the cases (keys of `cases`) that `snakemake` builds by default (rule all).
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+
+  cases:
+    description: >-
+      Map of case name to case settings.  A case inherits every global section and may override
+      any of them through `overrides` (deep-merged over the global section, key by key).
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [crest_depth_m, particle_spacings_m]
+      properties:
+        description:
+          description: One-line human description of the case (free text).
+          type: string
+          default: ""
+        crest_depth_m:
+          description: >-
+            Still-water depth over the bar crest [m]; sets the still-water level
+            SWL = crest elevation + crest_depth_m.  0.15 test 1A, 0.10 test 3* [seed].
+          type: number
+          minimum: 0.01
+          maximum: 1.0
+        particle_spacings_m:
+          description: >-
+            Initial particle spacings dx [m] to run this case at (the {dx} wildcard); the seed uses
+            0.02, 0.03 and 0.04 m [seed].
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {type: number, minimum: 0.005, maximum: 0.5}
+        dimensions:
+          description: Number of space dimensions, 3 (x, y, z) or 2 (an x-z section at y = line_y_m).
+          enum: [2, 3]
+          default: 3
+        line_y_m:
+          description: >-
+            Longshore position y [m] of the x-z section of a 2D case (required when dimensions = 2;
+            0 to tank_width_m).
+          type: number
+          minimum: 0.0
+          maximum: 20.0
+        overrides:
+          description: >-
+            Per-case overrides of the global sections, deep-merged over them.  The merged sections
+            are validated key by key against the section schemas below (surfsph.config).
+          type: object
+          additionalProperties: false
+          properties:
+            geometry: {type: object, description: "Overrides of the geometry section (same keys)."}
+            waves: {type: object, description: "Overrides of the waves section (same keys)."}
+            physics: {type: object, description: "Overrides of the physics section (same keys)."}
+            run: {type: object, description: "Overrides of the run section (same keys)."}
+            probes: {type: object, description: "Overrides of the probes section (same keys)."}
+            averaging: {type: object, description: "Overrides of the averaging section (same keys)."}
+
+  geometry:
+    description: The Droenen (2002) bar / rip-channel bathymetry (see scene-dronen2002.md, Reconstruction).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      tank_width_m:
+        description: Tank width between the side walls (longshore extent, y) [m] [seed].
+        type: number
+        default: 4.0
+        minimum: 0.2
+        maximum: 20.0
+      bar_seaward_edge_x_m:
+        description: >-
+          Cross-shore position x_bar of the bar's seaward edge, measured from the piston's mean
+          position [m] ([seed] "about 8 m"; [assumed] exactly 8.0).  Offshore of it the floor is flat.
+        type: number
+        default: 8.0
+        minimum: 0.5
+        maximum: 100.0
+      bar_length_m:
+        description: Cross-shore length of the bar and rip-channel section [m] [seed].
+        type: number
+        default: 4.8
+        minimum: 0.1
+        maximum: 50.0
+      bar_width_m:
+        description: >-
+          Longshore width of the bar, on 0 <= y <= bar_width_m [m] [seed]; the rip channel fills
+          bar_width_m <= y <= tank_width_m (must be smaller than tank_width_m).
+        type: number
+        default: 3.0
+        minimum: 0.1
+        maximum: 20.0
+      bar_height_m:
+        description: Height of the bar above the base slope [m] [seed].
+        type: number
+        default: 0.13
+        minimum: 0.0
+        maximum: 2.0
+      base_slope:
+        description: >-
+          Cross-shore slope (rise/run, dimensionless) of the base ramp under bar and channel [seed]
+          1/27; [assumed] bar and channel share one base ramp starting at x_bar.
+        type: number
+        default: 0.037037037037
+        minimum: 0.0
+        maximum: 0.5
+      trough_length_m:
+        description: >-
+          Cross-shore length of the trough between the bar crest and the beach [m] [seed];
+          [assumed] flat at the channel's shoreward elevation.
+        type: number
+        default: 1.9
+        minimum: 0.0
+        maximum: 50.0
+      beach_slope:
+        description: Slope (rise/run, dimensionless) of the beach [seed] 1/17.
+        type: number
+        default: 0.0588235294118
+        minimum: 0.001
+        maximum: 1.0
+      beach_top_above_swl_m:
+        description: >-
+          Height above still-water level [m] up to which the beach is modelled; the domain ends
+          where the beach reaches it [assumed].
+        type: number
+        default: 0.3
+        minimum: 0.0
+        maximum: 2.0
+      bar_face_slope:
+        description: >-
+          Slope (rise/run, dimensionless) of the bar's seaward, shoreward and lateral faces, ramps
+          centred on the nominal edges, each bar_height_m / bar_face_slope wide [assumed] 1:2.
+        type: number
+        default: 0.5
+        minimum: 0.05
+        maximum: 100.0
+      bathymetry_output_spacing_m:
+        description: Grid spacing of results/{case}/bathymetry.nc [m] (output only, not the model).
+        type: number
+        default: 0.02
+        minimum: 0.001
+        maximum: 1.0
+
+  waves:
+    description: Regular waves from a piston wavemaker.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      height_m:
+        description: Target wave height H near the paddle [m] [seed].
+        type: number
+        default: 0.19
+        minimum: 0.001
+        maximum: 2.0
+      period_s:
+        description: Wave period T [s] [seed].
+        type: number
+        default: 1.5
+        minimum: 0.1
+        maximum: 30.0
+      piston_x_m:
+        description: Cross-shore mean position of the piston face [m]; 0 is the frame origin.
+        type: number
+        default: 0.0
+        minimum: -10.0
+        maximum: 10.0
+      ramp_periods:
+        description: Number of wave periods over which the paddle motion ramps up smoothly [methods].
+        type: number
+        default: 3.0
+        minimum: 0.0
+        maximum: 100.0
+      second_order:
+        description: Add the Madsen (1971) second-order paddle correction [methods] (off by default).
+        type: boolean
+        default: false
+
+  physics:
+    description: Weakly compressible SPH numerics (methods.md sections 1-8, 12).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      gravity_m_s2:
+        description: Gravitational acceleration g [m s-2].
+        type: number
+        default: 9.81
+        minimum: 0.1
+        maximum: 100.0
+      reference_density_kg_m3:
+        description: Reference density rho0 of the Tait equation of state [kg m-3] [methods].
+        type: number
+        default: 1000.0
+        minimum: 1.0
+        maximum: 20000.0
+      tait_exponent:
+        description: Tait exponent gamma (dimensionless) [methods].
+        type: number
+        default: 7.0
+        minimum: 1.0
+        maximum: 15.0
+      sound_speed_factor:
+        description: >-
+          Numerical sound speed factor (dimensionless): c0 = factor * max(sqrt(2 g H_fall), U_max)
+          [methods].
+        type: number
+        default: 10.0
+        minimum: 1.0
+        maximum: 100.0
+      smoothing_length_ratio:
+        description: Smoothing length over particle spacing, h / dx (dimensionless) [seed] 1.3, Wendland C2.
+        type: number
+        default: 1.3
+        minimum: 0.5
+        maximum: 4.0
+      laminar_viscosity_m2_s:
+        description: Laminar kinematic viscosity nu0 [m2 s-1] [methods].
+        type: number
+        default: 1.0e-6
+        minimum: 0.0
+        maximum: 1.0
+      sps:
+        description: Smagorinsky sub-particle-scale turbulence (Dalrymple & Rogers 2006) [seed].
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Switch the SPS model on [seed].
+            type: boolean
+            default: true
+          smagorinsky_constant:
+            description: Smagorinsky constant Cs (dimensionless) [methods].
+            type: number
+            default: 0.12
+            minimum: 0.0
+            maximum: 1.0
+          isotropic_constant:
+            description: Isotropic constant C_I (dimensionless) [methods].
+            type: number
+            default: 0.0066
+            minimum: 0.0
+            maximum: 1.0
+      artificial_viscosity_alpha:
+        description: Monaghan artificial viscosity alpha (dimensionless); 0 switches it off [methods].
+        type: number
+        default: 0.0
+        minimum: 0.0
+        maximum: 1.0
+      delta_sph_coefficient:
+        description: delta-SPH density diffusion coefficient (dimensionless); 0 off, 0.1 when used [methods].
+        type: number
+        default: 0.0
+        minimum: 0.0
+        maximum: 1.0
+      boundary_spacing_ratio:
+        description: beta = dx / d_b, fluid over boundary-particle spacing (dimensionless) [seed] 3.
+        type: number
+        default: 3.0
+        minimum: 1.0
+        maximum: 10.0
+      boundary_force_coefficient_2d:
+        description: >-
+          k_MK in the Monaghan-Kajtar force scale K = k_MK g D (dimensionless) for 2D scenes,
+          calibrated on the 2D hydrostatic tank (bottom layer in force balance at t = 0; README).
+        type: number
+        default: 0.62
+        exclusiveMinimum: 0.0
+        maximum: 100.0
+      boundary_force_coefficient_3d:
+        description: >-
+          k_MK for 3D scenes (dimensionless); in 3D the particle sum over a wall grows with beta,
+          so it is calibrated separately on the 3D hydrostatic tank at the configured beta (README).
+        type: number
+        default: 0.19
+        exclusiveMinimum: 0.0
+        maximum: 100.0
+      boundary_force_depth:
+        description: >-
+          Depth D in K = k_MK g D: "uniform" = the scene's still-water depth for every boundary
+          particle (the seed's k = gD); "local" = still-water depth at the boundary particle,
+          SWL - z_k, floored by boundary_depth_floor_ratio [assumed].
+        type: string
+        enum: [local, uniform]
+        default: local
+      boundary_depth_floor_ratio:
+        description: >-
+          With boundary_force_depth = local, D is at least this fraction of the scene's still-water
+          depth (dimensionless) [assumed].
+        type: number
+        default: 0.2
+        minimum: 0.0
+        maximum: 1.0
+      shepard_interval_steps:
+        description: Shepard density filter every this many steps; 0 switches it off [seed] 20.
+        type: integer
+        default: 20
+        minimum: 0
+        maximum: 1000000
+      integrator:
+        description: Time integrator [methods] predictor_corrector; verlet uses one force evaluation per step.
+        enum: [predictor_corrector, verlet]
+        default: predictor_corrector
+      cfl_factor:
+        description: Courant factor C of the time-step criteria (dimensionless) [methods].
+        type: number
+        default: 0.3
+        minimum: 0.01
+        maximum: 1.0
+      neighbour_rebuild_interval_steps:
+        description: Rebuild the neighbour list every this many steps (or earlier if needed) [seed] 10.
+        type: integer
+        default: 10
+        minimum: 1
+        maximum: 10000
+      neighbour_skin_ratio:
+        description: Verlet-list skin as a fraction of the support radius 2h (dimensionless) [assumed].
+        type: number
+        default: 0.1
+        minimum: 0.0
+        maximum: 1.0
+      limits:
+        description: Failure detectors (methods.md section 12).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          density_ratio_min:
+            description: Stop when a density falls below this fraction of rho0 (dimensionless) [methods].
+            type: number
+            default: 0.7
+            minimum: 0.0
+            maximum: 1.0
+          density_ratio_max:
+            description: Stop when a density exceeds this multiple of rho0 (dimensionless) [methods].
+            type: number
+            default: 1.3
+            minimum: 1.0
+            maximum: 10.0
+          dt_floor_ratio:
+            description: Stop when dt falls below this fraction of the initial dt (dimensionless) [methods].
+            type: number
+            default: 1.0e-3
+            minimum: 0.0
+            maximum: 1.0
+          mach_warning:
+            description: Warn when max|v| / c0 exceeds this (dimensionless) [methods].
+            type: number
+            default: 0.1
+            minimum: 0.0
+            maximum: 10.0
+          mach_limit:
+            description: Stop when max|v| / c0 exceeds this (dimensionless) [assumed].
+            type: number
+            default: 0.5
+            minimum: 0.0
+            maximum: 10.0
+          wall_tolerance_ratio:
+            description: >-
+              A fluid particle beyond a wall plane or the bed by more than this many particle
+              spacings has crossed it and stops the run (dimensionless) [assumed].
+            type: number
+            default: 0.5
+            exclusiveMinimum: 0.0
+            maximum: 10.0
+
+  run:
+    description: Run control of the simulation.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      duration_s:
+        description: Simulated time [s] ([seed] snapshots up to 40 s, about 27 waves).
+        type: number
+        default: 40.0
+        minimum: 0.01
+        maximum: 100000.0
+      probe_samples_per_period:
+        description: Probe samples per wave period (sampling interval T / n) [methods] 20.
+        type: integer
+        default: 20
+        minimum: 1
+        maximum: 10000
+      segment_samples:
+        description: Probe samples per raw segment file (bounds memory) [count].
+        type: integer
+        default: 20
+        minimum: 1
+        maximum: 1000000
+      checkpoint_interval_wall_s:
+        description: Write a checkpoint at least this often, in wall-clock seconds, and at the end [s].
+        type: number
+        default: 900.0
+        minimum: 1.0
+        maximum: 1000000.0
+      diagnostics_interval_steps:
+        description: Append a row to diagnostics.csv every this many time steps [count].
+        type: integer
+        default: 200
+        minimum: 1
+        maximum: 100000000
+      progress_interval_wall_s:
+        description: Log a progress line at most this often, in wall-clock seconds [s].
+        type: number
+        default: 30.0
+        minimum: 0.1
+        maximum: 100000.0
+
+  probes:
+    description: Fixed Eulerian probe nodes (methods.md section 10); positions in the tank frame [m].
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      vertical_spacing_m:
+        description: Spacing of the nodes along each vertical probe column [m] [assumed].
+        type: number
+        default: 0.02
+        minimum: 0.001
+        maximum: 1.0
+      first_node_height_ratio:
+        description: Lowest node this many particle spacings above the bed (dimensionless) [assumed].
+        type: number
+        default: 1.0
+        minimum: 0.0
+        maximum: 20.0
+      top_above_swl_m:
+        description: Columns extend up to this height above still-water level [m] [assumed].
+        type: number
+        default: 0.2
+        minimum: 0.0
+        maximum: 2.0
+      grid:
+        description: (a) Plan-view grid of columns for the depth-averaged mean flow over the surf zone.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          x_min_m: {description: "First cross-shore column position [m].", type: number, default: 7.0, minimum: 0.0, maximum: 200.0}
+          x_max_m: {description: "Last cross-shore column position [m] [assumed] near the test-3 shoreline.", type: number, default: 18.5, minimum: 0.0, maximum: 200.0}
+          y_min_m: {description: "First longshore column position [m].", type: number, default: 0.1, minimum: 0.0, maximum: 20.0}
+          y_max_m: {description: "Last longshore column position [m].", type: number, default: 3.9, minimum: 0.0, maximum: 20.0}
+          spacing_x_m: {description: "Cross-shore column spacing [m].", type: number, default: 0.2, minimum: 0.005, maximum: 20.0}
+          spacing_y_m: {description: "Longshore column spacing [m].", type: number, default: 0.2, minimum: 0.005, maximum: 20.0}
+      transect:
+        description: (b) Longshore transect of columns across the rip channel [seed] at x = 11.4 m.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          x_m: {description: "Cross-shore position of the transect [m] [seed].", type: number, default: 11.4, minimum: 0.0, maximum: 200.0}
+          y_min_m: {description: "First longshore column position [m].", type: number, default: 3.0, minimum: 0.0, maximum: 20.0}
+          y_max_m: {description: "Last longshore column position [m] [assumed] 0.05 m from the side wall.", type: number, default: 3.95, minimum: 0.0, maximum: 20.0}
+          spacing_y_m: {description: "Longshore column spacing [m].", type: number, default: 0.05, minimum: 0.005, maximum: 20.0}
+      profiles:
+        description: (c) Named stations for vertical profiles of the mean velocity [assumed] seed Fig. 10.
+        type: array
+        default:
+          - {name: bar_seaward, x_m: 10.0, y_m: 1.5}
+          - {name: bar_crest, x_m: 12.4, y_m: 1.5}
+          - {name: channel_seaward, x_m: 10.0, y_m: 3.5}
+          - {name: channel_mid, x_m: 11.4, y_m: 3.5}
+          - {name: trough_bar, x_m: 13.7, y_m: 1.5}
+          - {name: trough_channel, x_m: 13.7, y_m: 3.5}
+          - {name: near_shore, x_m: 15.5, y_m: 2.0}
+        items:
+          type: object
+          additionalProperties: false
+          required: [name, x_m, y_m]
+          properties:
+            name: {description: "Station name (letters, digits, underscores).", type: string, pattern: "^[A-Za-z0-9_]+$"}
+            x_m: {description: "Cross-shore position [m].", type: number, minimum: 0.0, maximum: 200.0}
+            y_m: {description: "Longshore position [m].", type: number, minimum: 0.0, maximum: 20.0}
+      gauges:
+        description: (d) Water-level gauges along cross-shore lines.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          x_min_m: {description: "First gauge position [m].", type: number, default: 0.5, minimum: 0.0, maximum: 200.0}
+          x_max_m: {description: "Last gauge position [m].", type: number, default: 17.0, minimum: 0.0, maximum: 200.0}
+          spacing_x_m: {description: "Gauge spacing along each line [m].", type: number, default: 0.25, minimum: 0.005, maximum: 20.0}
+          lines_y_m:
+            description: Longshore positions of the gauge lines [m] (bar and channel centrelines).
+            type: array
+            minItems: 1
+            default: [1.5, 3.5]
+            items: {type: number, minimum: 0.0, maximum: 20.0}
+
+  averaging:
+    description: Wave averaging of the probe records (methods.md section 11).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      spinup_periods:
+        description: Wave periods discarded as spin-up before any average [seed] at least 10.
+        type: number
+        default: 10
+        minimum: 0
+        maximum: 10000
+      wet_threshold:
+        description: Kernel completeness alpha above which a probe node is wet (dimensionless) [methods].
+        type: number
+        default: 0.5
+        minimum: 0.01
+        maximum: 0.99
+      one_third_depth_fraction:
+        description: Drönen's measurement height as a fraction of the local depth above the bed (dimensionless) [seed].
+        type: number
+        default: 0.3333333333
+        minimum: 0.0
+        maximum: 1.0
+      windows:
+        description: Averaging windows, each a whole number of wave periods ending at end_s.
+        type: array
+        minItems: 1
+        default:
+          - {name: t20, end_s: 20.0, periods: 1}
+          - {name: t40, end_s: 40.0, periods: 1}
+          - {name: last10, end_s: 40.0, periods: 10}
+        items:
+          type: object
+          additionalProperties: false
+          required: [name, end_s, periods]
+          properties:
+            name: {description: "Window name (used in file and variable names).", type: string, pattern: "^[A-Za-z0-9_]+$"}
+            end_s: {description: "End of the window [s].", type: number, minimum: 0.0, maximum: 100000.0}
+            periods: {description: "Length of the window in wave periods [count].", type: integer, minimum: 1, maximum: 100000}
+      primary_window:
+        description: Name of the window used for findings, comparisons and study charts.
+        type: string
+        default: last10
