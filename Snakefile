@@ -13,13 +13,14 @@ validate(config, "workflow/schemas/config.schema.yaml")
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/bathymetry.smk"
-# include: "workflow/rules/simulate.smk"  # enabled when the stage lands
-# include: "workflow/rules/probes.smk"  # enabled when the stage lands
-# include: "workflow/rules/analysis.smk"  # enabled when the stage lands
-# include: "workflow/rules/study.smk"  # enabled when the stage lands
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/probes.smk"
+include: "workflow/rules/analysis.smk"
+include: "workflow/rules/study.smk"
 
 
 rule all:
     default_target: True
     input:
         all_targets(),
+        study_targets(),

@@ -67,9 +67,9 @@ physics:
   delta_sph_coefficient: 0.0      # [methods] off by default (0.1 when used)
   boundary_spacing_ratio: 3.0     # [seed] beta = dx / d_b
   boundary_force_coefficient_2d: 0.62  # k_MK in K = k_MK g D, calibrated on the 2D hydrostatic tank (README)
-  boundary_force_coefficient_3d: 0.19  # k_MK for 3D scenes, calibrated on the 3D hydrostatic tank (README)
-  boundary_force_depth: local     # [assumed] D = local still-water depth at the boundary particle ("uniform": scene depth, the seed's k = gD)
-  boundary_depth_floor_ratio: 0.2 # [assumed] with "local", D is at least this fraction of the scene depth
+  boundary_force_coefficient_3d: 0.4   # k_MK for 3D: twice the t = 0 balance value 0.19 (0.19 leaks at coarse corners; README)
+  boundary_force_depth: local     # [assumed] D = still-water depth of the fluid particle ("uniform": scene depth, the seed's k = gD)
+  boundary_depth_floor_ratio: 0.4 # [assumed] with "local", D is at least this fraction of the scene depth (about H)
   shepard_interval_steps: 20      # [seed]; 0 switches the filter off
   integrator: predictor_corrector # [methods]; or "verlet" (one force evaluation per step)
   cfl_factor: 0.3                 # [methods]
@@ -85,6 +85,8 @@ physics:
 
 run:
   duration_s: 40.0                # [seed] snapshots to 40 s (about 27 waves)
+  settling_duration_s: 0.5        # [assumed] damped settling of the particles (t < 0) before the piston starts
+  settling_damping_time_s: 0.05   # [assumed] velocity relaxation time during settling
   probe_samples_per_period: 20    # [methods] probe interval T/20
   segment_samples: 20             # probe samples per raw segment file (bounded memory)
   checkpoint_interval_wall_s: 900 # checkpoint at least this often (wall clock) and at the end

@@ -46,8 +46,8 @@ def test_ci_overlay_settings():
     assert cfg["run_cases"] == ["ci"]
     ci = case_config(cfg, "ci")
     assert ci["particle_spacings_m"] == [0.1] and ci["dimensions"] == 3
-    assert ci["run"]["duration_s"] == pytest.approx(4 * ci["waves"]["period_s"])
-    assert ci["averaging"]["primary_window"] == "last2"
+    assert ci["run"]["duration_s"] == pytest.approx(2 * ci["waves"]["period_s"])
+    assert ci["averaging"]["primary_window"] == "last1"
     assert ci["probes"]["grid"]["spacing_x_m"] == 0.5
     # overrides merge key by key: untouched keys keep the global value
     assert ci["probes"]["grid"]["x_min_m"] == cfg["probes"]["grid"]["x_min_m"]

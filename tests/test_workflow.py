@@ -5,6 +5,8 @@ Runs in a copy of the workflow files in tmp_path, so the shared tree's results/ 
 
 from __future__ import annotations
 
+import re
+
 import shutil
 import subprocess
 import sys
@@ -36,6 +38,12 @@ def run(workdir, *args, check=True):
     return proc
 
 
+def _nothing_to_do(proc) -> bool:
+    """Snakemake planned no job ("Nothing to be done", or a job table totalling 0 with --until)."""
+    out = proc.stdout + proc.stderr
+    return "Nothing to be done" in out or re.search(r"^total\s+0\s*$", out, re.M) is not None
+
+
 def test_full_study_dry_run(workdir):
     proc = run(workdir, "-n", "--cores", "2")
     out = proc.stdout + proc.stderr
@@ -56,8 +64,8 @@ def test_ci_config_runs_bathymetry(workdir):
         assert ds.case == "ci"  # the CLI received the overlay (the `ci` case exists only there)
         assert float(ds.still_water_level_m) == pytest.approx(0.4578, abs=1e-4)
     # nothing left to do on a second invocation
-    proc = run(workdir, "-n", "--cores", "2", "--configfile", "config/ci.yaml")
-    assert "Nothing to be done" in proc.stdout + proc.stderr
+    proc = run(workdir, "-n", "--cores", "2", "--configfile", "config/ci.yaml", "--until", "bathymetry")
+    assert _nothing_to_do(proc)
 
 
 def test_geometry_change_reruns_bathymetry(workdir):
@@ -71,8 +79,8 @@ def test_geometry_change_reruns_bathymetry(workdir):
     # an overlay that leaves the geometry alone does not rerun the stage
     other = workdir / "config" / "cfl.yaml"
     other.write_text("physics: {cfl_factor: 0.2}\n")
-    proc = run(workdir, "-n", "--cores", "2", "--configfile", "config/ci.yaml", str(other))
-    assert "Nothing to be done" in proc.stdout + proc.stderr
+    proc = run(workdir, "-n", "--cores", "2", "--configfile", "config/ci.yaml", str(other), "--until", "bathymetry")
+    assert _nothing_to_do(proc)
 
 
 def test_invalid_config_stops_snakemake(workdir):

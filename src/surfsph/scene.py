@@ -127,7 +127,9 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
     sim = Simulation(settings, fluid, np.zeros_like(fluid), rho, mass, fixed, lower, upper,
                      moving_boundary_positions=piston_particles,
                      moving_boundary_displacement=lambda t: piston.displacement(t, dim),
-                     walls=walls, sample_interval_s=sample_interval_s)
+                     walls=walls, sample_interval_s=sample_interval_s,
+                     settling_duration_s=case_cfg["run"]["settling_duration_s"],
+                     settling_damping_time_s=case_cfg["run"]["settling_damping_time_s"])
     counts = {
         "dimensions": dim, "particle_spacing_m": dx, "smoothing_length_m": settings.smoothing_length_m,
         "n_fluid": int(fluid.shape[0]), "n_fixed_boundary": int(fixed.shape[0]),

@@ -53,8 +53,11 @@ def dx_list(case):
 
 
 def all_targets():
-    """Targets of `rule all` for every run case.  Later stages append their targets here."""
+    """Per-case targets of `rule all` (the study's figures and summary: study_targets in study.smk)."""
     targets = []
     for case in RUN_CASES:
         targets += [f"results/{case}/bathymetry.nc", f"results/{case}/figures/bathymetry.png"]
+        for dx in dx_list(case):
+            targets += [f"results/{case}/dx{dx}/means.nc", f"results/{case}/dx{dx}/findings.json",
+                        f"results/{case}/dx{dx}/comparison.json"]
     return targets

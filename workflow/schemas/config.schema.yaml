@@ -292,7 +292,7 @@ properties:
           k_MK for 3D scenes (dimensionless); in 3D the particle sum over a wall grows with beta,
           so it is calibrated separately on the 3D hydrostatic tank at the configured beta (README).
         type: number
-        default: 0.19
+        default: 0.4
         exclusiveMinimum: 0.0
         maximum: 100.0
       boundary_force_depth:
@@ -308,7 +308,7 @@ properties:
           With boundary_force_depth = local, D is at least this fraction of the scene's still-water
           depth (dimensionless) [assumed].
         type: number
-        default: 0.2
+        default: 0.4
         minimum: 0.0
         maximum: 1.0
       shepard_interval_steps:
@@ -396,6 +396,20 @@ properties:
         default: 40.0
         minimum: 0.01
         maximum: 100000.0
+      settling_duration_s:
+        description: >-
+          Damped settling before the piston starts, s: the run begins at t = -settling_duration_s
+          with velocities relaxed as exp(-t/settling_damping_time_s); probes start at t = 0 [assumed].
+        type: number
+        default: 0.5
+        minimum: 0.0
+        maximum: 60.0
+      settling_damping_time_s:
+        description: Velocity relaxation time during settling, s [assumed].
+        type: number
+        default: 0.05
+        exclusiveMinimum: 0.0
+        maximum: 10.0
       probe_samples_per_period:
         description: Probe samples per wave period (sampling interval T / n) [methods] 20.
         type: integer

@@ -50,7 +50,10 @@ def load_checkpoint(path: str | Path, config_hash: str) -> dict:
     try:
         with np.load(p, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError, KeyError) as exc:
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, ValueError, EOFError, KeyError,
+            NotImplementedError, RuntimeError) as exc:
+        # NotImplementedError / RuntimeError: zipfile's answer to a flipped compression-method,
+        # version or flag field ("compression method not supported", "file is encrypted")
         raise DataError(f"checkpoint {p} is corrupt or truncated ({type(exc).__name__}); {hint}") from None
     if "sha256" not in arrays or "config_hash" not in arrays:
         raise DataError(f"checkpoint {p} is not a surfsph checkpoint; {hint}")

@@ -108,7 +108,7 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
     """Monaghan & Kajtar (2009) repulsive force per unit mass on fluid a from boundary particle k.
 
     f_ak = (K/β) (r_ak / r_ak²) Φ(r_ak/h) · 2 m_k/(m_a + m_k), with m_k = m_a so the mass factor is 1
-    (seed eq. 3; methods.md §4).  ``coefficient`` = K_k/β of boundary particle k.
+    (seed eq. 3; methods.md §4).  ``coefficient`` = K/β.
     """
     xk, yk, zk = _components(bpos, k, dim)
     rx = xa - xk
@@ -124,11 +124,12 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
 @njit(cache=True, parallel=True)
 def interactions(positions, velocities, densities, masses, pressures, stress_over_rho2,
                  nbr_start, nbr_index,
-                 fixed_boundary_positions, fixed_coefficients, fixed_start, fixed_index,
-                 moving_boundary_positions, moving_coefficients, moving_start, moving_index,
+                 fixed_boundary_positions, fixed_start, fixed_index,
+                 moving_boundary_positions, moving_start, moving_index,
                  smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
                  stiffness_b, laminar_viscosity, use_sps, artificial_viscosity_alpha,
-                 delta_sph_coefficient, gravity,
+                 delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
+                 still_water_level, boundary_depth_floor,
                  acceleration, density_rate, max_mu):
     """Momentum and continuity for every fluid particle (methods.md §3-4).
 
@@ -137,7 +138,10 @@ def interactions(positions, velocities, densities, masses, pressures, stress_ove
               + Σ_b m_b 4ν0 (r_ab·∇_a W_ab) v_ab / ((ρ_a + ρ_b)(r² + η²))
               + Σ_b m_b (τ_a/ρ_a² + τ_b/ρ_b²)·∇_a W_ab   [+ Monaghan Π_ab when α > 0]
               + Σ_k f_ak + g,     η² = 0.01 h².
-    Each boundary particle k carries its own K_k/β (see SolverSettings.boundary_coefficients).
+    Boundary force scale K/β = boundary_scale · D with boundary_scale = k_MK g/β and D the scene's
+    depth (``boundary_uniform_depth`` > 0: the seed's k = gD) or, when it is 0, the fluid particle's
+    own still-water depth max(SWL − z_a, floor): one K for all of a's boundary neighbours, so each
+    wall pushes normal to itself while balancing the hydrostatic deficit at every depth.
     ρ^H_ab = ρ0[(1 + ρ0 g z_ab / B)^(1/γ) − 1] (Fourtakas et al. 2019 hydrostatic correction).
     Also returns, per particle, max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) for the time step.
     """
@@ -165,6 +169,10 @@ def interactions(positions, velocities, densities, masses, pressures, stress_ove
         az = 0.0
         drho = 0.0
         mu_max = 0.0
+        if boundary_uniform_depth > 0.0:
+            k_over_beta = boundary_scale * boundary_uniform_depth
+        else:
+            k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
         for k in range(nbr_start[a], nbr_start[a + 1]):
             b = nbr_index[k]
             xb, yb, zb = _components(positions, b, dim)
@@ -220,16 +228,14 @@ def interactions(positions, velocities, densities, masses, pressures, stress_ove
                 # r_ba·∇_a W_ab = −r_dot_grad
                 drho += delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * (-r_dot_grad) / (r2 + eta2)
         for k in range(fixed_start[a], fixed_start[a + 1]):
-            kb = fixed_index[k]
-            fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, kb, dim, h,
-                                         support2, fixed_coefficients[kb])
+            fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
+                                         support2, k_over_beta)
             ax += fx
             ay += fy
             az += fz
         for k in range(moving_start[a], moving_start[a + 1]):
-            kb = moving_index[k]
-            fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, kb, dim, h,
-                                         support2, moving_coefficients[kb])
+            fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim, h,
+                                         support2, k_over_beta)
             ax += fx
             ay += fy
             az += fz

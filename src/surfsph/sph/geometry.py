@@ -91,11 +91,20 @@ def vertical_wall_y(y_m: float, boundary_spacing_m: float, x_range, z_top_m: flo
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 
-def box_walls_2d(boundary_spacing_m: float, width_m: float, height_m: float) -> np.ndarray:
-    """Boundary particles on the floor z = 0 and the walls x = 0, x = width of a 2D tank."""
+def box_walls_2d(boundary_spacing_m: float, width_m: float, height_m: float,
+                 overhang_m: float = 0.0) -> np.ndarray:
+    """Boundary particles on the floor z = 0 and the walls x = 0, x = width of a 2D tank.
+
+    ``overhang_m`` (use the support radius 2h): the floor continues this far beyond each wall and each
+    wall this far below the floor.  A Monaghan-Kajtar wall pushes only normal to itself where it is
+    complete within the kernel support; without the overlap a fluid particle in a bottom corner sees
+    only half of each wall and is pulled into the corner by the truncated-kernel pressure term
+    ((−21.9, −21.1) m/s² at t = 0 in the 1 m × 0.5 m tank at dx = 0.02; docs/validation.md).
+    """
     db = boundary_spacing_m
-    xs = np.arange(0.0, width_m + 0.5 * db, db)
-    zs = np.arange(db, height_m + 0.5 * db, db)
+    n_over = int(round(overhang_m / db)) if overhang_m > 0 else 0
+    xs = np.arange(-n_over, int(round(width_m / db)) + n_over + 1) * db
+    zs = np.arange(1 - n_over, int(round(height_m / db)) + 1) * db
     floor = np.column_stack([xs, np.zeros_like(xs)])
     left = np.column_stack([np.zeros_like(zs), zs])
     right = np.column_stack([np.full_like(zs, width_m), zs])

@@ -91,9 +91,9 @@ def run(sim: Simulation, t_end_s: float, *, checkpoint_path=None, config_hash: s
     ``stop_after_wall_s`` / ``stop_at_step`` end the call early (after a checkpoint) — used by tests
     and by batch systems with wall-time limits.
     """
-    progress = ProgressReporter(t_end_s, progress_interval_wall_s)
+    progress = ProgressReporter(t_end_s, progress_interval_wall_s, start_step=sim.step, start_time_s=sim.time_s)
     eps = 1e-12 * max(1.0, t_end_s)
-    if sim.samplers and sim.next_sample_index == 0 and sim.sample_interval_s:
+    if sim.samplers and sim.sample_interval_s and sim.time_s >= sim.next_sample_time() - eps:
         sim.sample_now()
     if diagnostics and sim.step == 0:
         diagnostics.truncate_after(-1)

@@ -104,21 +104,18 @@ class SolverSettings:
         return kernels.tait_stiffness(self.reference_density_kg_m3, self.reference_sound_speed_m_s,
                                       self.tait_exponent)
 
-    def boundary_coefficients(self, boundary_positions: np.ndarray) -> np.ndarray:
-        """K_k/β for each boundary particle, K = k_MK g D (Monaghan & Kajtar 2009; seed eq. 3).
+    @property
+    def boundary_scale(self) -> float:
+        """k_MK g / β: the Monaghan-Kajtar K/β per metre of depth (K = k_MK g D; seed eq. 3)."""
+        return self.boundary_force_coefficient * self.gravity_m_s2 / self.boundary_spacing_ratio
 
-        ``boundary_force_depth = "uniform"``: D is the still-water depth of the scene for every
-        particle (the seed's k = gD).  ``"local"``: D is the still-water depth at the boundary
-        particle, SWL − z_k, floored at ``boundary_depth_floor_m`` — the wall then balances the
-        hydrostatic pressure deficit of the truncated kernel at every depth instead of pushing the
-        fluid off the walls near the free surface (measured in the README's calibration section).
-        """
-        z = np.asarray(boundary_positions)[:, -1] if len(boundary_positions) else np.zeros(0)
-        if self.boundary_force_depth == "uniform":
-            depth = np.full(z.shape, self.boundary_depth_m)
-        else:
-            depth = np.maximum(self.still_water_level_m - z, self.boundary_depth_floor_m)
-        return self.boundary_force_coefficient * self.gravity_m_s2 * depth / self.boundary_spacing_ratio
+    @property
+    def boundary_uniform_depth_m(self) -> float:
+        """D for ``boundary_force_depth = "uniform"`` (the scene's still-water depth, the seed's
+        k = gD); 0 for ``"local"``, where each fluid particle uses its own still-water depth
+        max(SWL − z_a, boundary_depth_floor_m): every wall then pushes normal to itself and balances
+        the truncated kernel's hydrostatic deficit at every depth (docs/validation.md)."""
+        return self.boundary_depth_m if self.boundary_force_depth == "uniform" else 0.0
 
 
 @dataclass
@@ -149,7 +146,8 @@ class Simulation:
                  fluid_masses, fixed_boundary_positions, domain_lower, domain_upper, *,
                  moving_boundary_positions=None,
                  moving_boundary_displacement: Callable[[float], np.ndarray] | None = None,
-                 walls: Walls | None = None, sample_interval_s: float | None = None):
+                 walls: Walls | None = None, sample_interval_s: float | None = None,
+                 settling_duration_s: float = 0.0, settling_damping_time_s: float = 0.05):
         self.settings = s = settings
         d = s.dim
         self.pos = np.ascontiguousarray(fluid_positions, dtype=np.float64).reshape(-1, d)
@@ -165,17 +163,16 @@ class Simulation:
         fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
         order, self.fixed_cell_start = sort_points(fb, self.grid)
         self.fixed_pos = np.ascontiguousarray(fb[order])
-        self.fixed_coef = s.boundary_coefficients(self.fixed_pos)
         mb = (np.zeros((0, d)) if moving_boundary_positions is None
               else np.ascontiguousarray(moving_boundary_positions, dtype=np.float64).reshape(-1, d))
         self.moving_base = mb.copy()
-        self.moving_coef = s.boundary_coefficients(mb)
         self.moving_displacement_fn = moving_boundary_displacement or (lambda t: np.zeros(d))
         self.moving_pos = mb.copy()
         self.sample_interval_s = sample_interval_s
         self.samplers: list = []
-        # time-stepping state
-        self.time_s = 0.0
+        # time-stepping state; t < 0 is the damped settling phase (see advance)
+        self.settling_damping_time_s = settling_damping_time_s
+        self.time_s = -float(settling_duration_s)
         self.step = 0
         self.next_sample_index = 0
         self.dt_initial = None
@@ -226,7 +223,6 @@ class Simulation:
         if self.moving_base.shape[0]:
             morder, mcs = sort_points(self.moving_pos, g)
             self.moving_base = np.ascontiguousarray(self.moving_base[morder])
-            self.moving_coef = np.ascontiguousarray(self.moving_coef[morder])
             self.moving_pos = np.ascontiguousarray(self.moving_pos[morder])
             self.mb_start, self.mb_index = neighbours.build_list(
                 self.pos, self.moving_pos, mcs, g.origin_m, g.cell_size_m, g.shape, radius, False)
@@ -267,12 +263,13 @@ class Simulation:
                               s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m,
                               self.tau, self.nu_t)
         forces.interactions(pos, vel, rho, self.mass, self.pressure, self.tau, self.ff_start, self.ff_index,
-                            self.fixed_pos, self.fixed_coef, self.fb_start, self.fb_index,
-                            self.moving_pos, self.moving_coef, self.mb_start, self.mb_index,
+                            self.fixed_pos, self.fb_start, self.fb_index,
+                            self.moving_pos, self.mb_start, self.mb_index,
                             h, alpha, s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
                             s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled,
                             s.artificial_viscosity_alpha, s.delta_sph_coefficient, s.gravity_m_s2,
-                            self.acc, self.drho, self.max_mu)
+                            s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
+                            s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu)
 
     def _cfl_dt(self) -> float:
         s = self.settings
@@ -333,6 +330,8 @@ class Simulation:
             self._fail(f"time step {dt:.3e} s fell below its floor {s.dt_floor_ratio:g} x initial "
                        f"{self.dt_initial:.3e} s", None)
         t_target = min(self.next_sample_time(), t_end)
+        if self.time_s < 0.0:
+            t_target = min(t_target, 0.0)
         dt = min(dt, t_target - self.time_s)
         if self._needs_rebuild(dt):
             # the lists must cover this step: rebuild, then recompute the forces on the new lists
@@ -350,6 +349,13 @@ class Simulation:
             self.evaluate(self._pos_half, self._vel_half, self._rho_half)
             integrate.corrector(self.pos, self.vel, self.rho, self.acc, self.drho, dt)
             self._update_moving(self.time_s + dt)
+        if self.time_s < 0.0:
+            # settling (t < 0, prescribed boundaries at rest): velocities relax as exp(−t/τ) so that
+            # the lattice's start-up imbalance near corners and slopes dies out before the waves start
+            damp = math.exp(-dt / self.settling_damping_time_s)
+            self.vel *= damp
+            if self.vel_prev is not None:
+                self.vel_prev *= damp
         self.time_s += dt
         if abs(self.time_s - t_target) <= 1e-9 * max(1.0, t_target):
             self.time_s = t_target
@@ -459,21 +465,19 @@ class Simulation:
 class ProgressReporter:
     """Reports simulated time, steps per second and an ETA at most every ``interval_s`` of wall time."""
 
-    def __init__(self, t_end: float, interval_s: float, label: str = ""):
+    def __init__(self, t_end: float, interval_s: float, label: str = "", *, start_step: int = 0,
+                 start_time_s: float = 0.0):
         self.t_end = t_end
         self.interval_s = interval_s
         self.label = label
-        self._t0 = _time.monotonic()
-        self._last = self._t0
-        self._last_step = None
-        self._last_time = None
+        self._last = _time.monotonic()
+        self._last_step = start_step
+        self._last_time = start_time_s
 
     def __call__(self, sim: Simulation, force: bool = False) -> None:
         now = _time.monotonic()
         if not force and now - self._last < self.interval_s:
             return
-        if self._last_step is None:
-            self._last_step, self._last_time = sim.step, sim.time_s
         steps = sim.step - self._last_step
         rate = steps / max(now - self._last, 1e-9)
         sim_rate = (sim.time_s - self._last_time) / max(now - self._last, 1e-9)

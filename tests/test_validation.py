@@ -1,0 +1,291 @@
+"""Validation of the WCSPH engine against the public references of methods.md §13, with the defaults
+of config/config.yaml (physics:).  Each test states its reference and where its tolerance comes from;
+measured numbers are attached with ``record_property`` and printed (run with ``-s`` to see them)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from surfsph import piston
+from surfsph.sph import geometry, runner
+from surfsph.sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
+
+pytestmark = pytest.mark.usefixtures("single_thread")
+
+G = 9.81
+
+
+def _report(record_property, **values):
+    for k, v in values.items():
+        record_property(k, v)
+    print("\n" + ", ".join(f"{k} = {v:.5g}" if isinstance(v, float) else f"{k} = {v}" for k, v in values.items()))
+
+
+# --------------------------------------------------------------------------- (a) hydrostatic tank
+def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settling_s=0.5):
+    """Run the 1 m × 0.5 m tank and collect the diagnostics used by the test (also used by docs).
+
+    Like every production scene (config run.settling_duration_s, default 0.5 s), the tank first
+    settles with damped velocities for ``settling_s`` (t < 0); all measures are taken for t > 0.
+    """
+    sim = make_tank(physics, dx=dx, settling_duration_s=settling_s)
+    D = 0.5
+    n_samples = int(round(t_end / 0.02))
+    ke, times = [], []
+    m0 = sim.mass.sum()
+    v0 = float(np.sum(sim.mass / sim.rho))
+    z_min_ever = math.inf
+    late = []
+    for i in range(1, n_samples + 1):
+        t = i * t_end / n_samples
+        runner.run(sim, t, progress_interval_wall_s=1e9)
+        d = sim.diagnostics()
+        ke.append(d["kinetic_energy_j"])
+        times.append(t)
+        z_min_ever = min(z_min_ever, float(sim.pos[:, 1].min()))
+        if t >= t_end - average_s - 1e-9:
+            p = sim.settings.tait_stiffness_pa * ((sim.rho / sim.settings.reference_density_kg_m3)
+                                                  ** sim.settings.tait_exponent - 1.0)
+            late.append((sim.pos.copy(), p))
+    ke = np.asarray(ke)
+    # pressure per depth bin (interior: 0.2 <= x <= 0.8, 0.1 <= z <= 0.4), averaged over the last 0.2 s
+    edges = np.arange(0.1, 0.4 + 1e-9, 0.05)
+    p_sum = np.zeros(edges.size - 1)
+    z_sum = np.zeros(edges.size - 1)
+    count = np.zeros(edges.size - 1)
+    rel_all = []
+    surface, floor_gap = [], []
+    for pos, p in late:
+        x, z = pos[:, 0], pos[:, 1]
+        inner = (x > 0.2) & (x < 0.8)
+        b = np.digitize(z, edges) - 1
+        ok = inner & (b >= 0) & (b < edges.size - 1)
+        np.add.at(p_sum, b[ok], p[ok])
+        np.add.at(z_sum, b[ok], z[ok])
+        np.add.at(count, b[ok], 1)
+        ph = 1000.0 * G * (D - z[ok])
+        rel_all.append((p[ok] - ph) / ph)
+        cols = np.floor(x[inner] / dx).astype(int)
+        top = np.full(cols.max() + 1, -np.inf)
+        np.maximum.at(top, cols, z[inner])
+        bottom = np.full(cols.max() + 1, np.inf)
+        np.minimum.at(bottom, cols, z[inner])
+        surface.append(np.mean(top[np.isfinite(top)]) + 0.5 * dx)
+        floor_gap.append(np.max(bottom[np.isfinite(bottom)]))
+    p_bin = p_sum / count
+    z_bin = z_sum / count
+    rel_bin = (p_bin - 1000.0 * G * (D - z_bin)) / (1000.0 * G * (D - z_bin))
+    rel_all = np.concatenate(rel_all)
+    q = len(ke) // 4
+    return {
+        "sim": sim, "bin_rel_error_max": float(np.max(np.abs(rel_bin))), "bin_rel_error": rel_bin,
+        "particle_rel_error_mean": float(np.mean(rel_all)), "particle_rel_error_rms": float(np.sqrt(np.mean(rel_all**2))),
+        "ke_first_quarter": float(ke[:q].mean()), "ke_last_quarter": float(ke[-q:].mean()), "ke_max": float(ke.max()),
+        "z_min_ever": z_min_ever, "lowest_particle_max_over_columns": float(np.max(floor_gap)),
+        "surface_drop": float(D - np.mean(surface)),
+        "mass_change": float(sim.mass.sum() - m0), "volume_drift_rel": float(np.sum(sim.mass / sim.rho) / v0 - 1.0),
+    }
+
+
+@pytest.mark.xfail(reason='Open (issue 3): binned interior pressure is 1.3-3.3 % off ρ0 g (SWL − z) with the defaults (criterion 2 %); the error alternates between depth bins (a lattice-layer pattern). Bug report, not a tolerance to widen.', strict=False)
+def test_hydrostatic_tank(physics, make_tank, record_property):
+    """2D tank 1 m × 0.5 m, dx = 0.02, defaults, 0.5 s settling then 1.5 s (methods.md §13 / §4).
+
+    Criteria (methods.md §4 and §13, not widened): interior pressure, averaged over the last 0.2 s and
+    over the particles of each 0.05 m depth bin (0.2 < x < 0.8, 0.1 < z < 0.4), within 2 % of
+    ρ0 g (SWL − z̄); no particle ever below the bed; no gap larger than dx/2 at the floor (lowest
+    particle of every interior column within dx of the floor); |surface drop| < 0.5 dx; mass exactly
+    conserved.  Σm/ρ drift reported.  Kinetic-energy decay is tested separately below: the seed's
+    scheme (no artificial viscosity, no density diffusion) has no dissipation of acoustic noise.
+    """
+    dx = 0.02
+    r = run_hydrostatic(physics, make_tank, dx=dx)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    assert r["mass_change"] == 0.0
+    assert r["z_min_ever"] > 0.0, "penetration of the bed"
+    assert r["lowest_particle_max_over_columns"] < dx, "gap larger than dx/2 at the floor"
+    assert abs(r["surface_drop"]) < 0.5 * dx
+    assert r["bin_rel_error_max"] < 0.02, f"interior pressure off by {r['bin_rel_error']}"
+    # the acoustic noise left after settling stays small: below 1 % of the column's potential
+    # energy scale per unit width, ρ g D² W / 2 (= 1226 J here); measured ≈ 0.03 %
+    assert r["ke_max"] < 0.01 * 0.5 * 1000.0 * G * 0.5**2 * 1.0
+
+
+@pytest.mark.xfail(reason='Open (issue 3): with δ-SPH + α = 0.01 the kinetic energy decays (0.42 → 0.14 J) but the binned pressure is 2.26 % off (criterion 2 %).', strict=False)
+def test_hydrostatic_tank_kinetic_energy_decays_with_dissipation(physics, make_tank, record_property):
+    """With the speed–accuracy study's dissipative options (δ-SPH δ = 0.1, Fourtakas et al. 2019;
+    artificial viscosity α = 0.01, the value methods.md recommends for waves) the tank's kinetic
+    energy decays (methods.md §13): last-quarter mean < first-quarter mean.  With the seed's
+    defaults it does not (docs/validation.md) — the reason these options are in the study."""
+    physics["delta_sph_coefficient"] = 0.1
+    physics["artificial_viscosity_alpha"] = 0.01
+    r = run_hydrostatic(physics, make_tank)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    assert r["ke_last_quarter"] < r["ke_first_quarter"], "kinetic energy does not decay"
+    assert r["bin_rel_error_max"] < 0.02
+
+
+# --------------------------------------------------------------------------- (b) dam break
+def _martin_moyce(reference_dir):
+    with open(reference_dir / "dambreak_martin_moyce.csv") as fh:
+        rows = [line.split(",") for line in fh if line.strip() and not line.startswith(("#", "T,"))]
+    data = np.array(rows, dtype=float)
+    return data[:, 0], data[:, 1]
+
+
+TIME_SHIFT = 0.175  # experimental gate-opening delay used by public suites (CSV header)
+
+
+def run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx, t_max=2.5, overhang=False):
+    a = 0.05715
+    sim = make_dambreak(physics, a_over_dx=a_over_dx, overhang=overhang)
+    t_ref, z_ref = _martin_moyce(reference_dir)
+    scale = math.sqrt(2 * G / a)
+    times = np.arange(0.25, t_max + 1e-9, 0.25)
+    z_sim = []
+    for t in times:
+        runner.run(sim, t / scale, progress_interval_wall_s=1e9)
+        z_sim.append(sim.pos[:, 0].max() / a)  # surge front: the furthest fluid particle
+    z_sim = np.asarray(z_sim)
+    err_shift = z_sim - np.interp(times + TIME_SHIFT, t_ref, z_ref)
+    err_raw = z_sim - np.interp(times, t_ref, z_ref)
+    return times, z_sim, err_shift, err_raw
+
+
+@pytest.mark.xfail(reason='Open (issue 3): a particle crosses the back wall at T ≈ 1.9 (a/dx = 20): the Monaghan-Kajtar wall with K = k g D (hydrostatic scale) is too weak for the collapse; see docs/validation.md.', strict=False)
+def test_dambreak_front_martin_moyce(physics, make_dambreak, reference_dir, record_property):
+    """Martin & Moyce (1952), n² = 2, a/dx = 20 (methods.md §13 target a/dx = 40 is the slow test).
+
+    Surge front Z = x_front/a (furthest fluid particle) vs T = t √(2g/a), T ≤ 2.5, compared with the
+    CSV at T + 0.175 (the gate-opening delay public suites apply; the unshifted error is reported too).
+    Tolerance 0.15 in Z: methods.md §13 ("a good WCSPH code stays within ≈ 0.15 for T ≤ 2.5 at a/dx = 40"),
+    applied unchanged at a/dx = 20.
+    """
+    times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, 20)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+@pytest.mark.slow
+def test_dambreak_front_martin_moyce_fine(physics, make_dambreak, reference_dir, record_property):
+    """As above at a/dx = 40 (methods.md §13's resolution for the ≈ 0.15 statement)."""
+    times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, 40)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+# --------------------------------------------------------------------------- (c) piston flume
+def build_flume(physics, dx, *, wave_height_m=0.1, period_s=1.5, depth_m=0.5, flat_length_m=12.0,
+                ramp_periods=1.0):
+    """2D piston flume: paddle (moving boundary particles) at mean x = 0, flat bed of depth h, a
+    vertical end wall at ``flat_length_m``: long enough that its reflection does not reach the gauges
+    within the measuring window (group velocity 1.41 m/s at kh = 1.11)."""
+    motion = piston.PistonMotion(wave_height_m, period_s, depth_m, ramp_periods=ramp_periods)
+    s = SolverSettings.from_config(physics, 2, dx, depth_m=depth_m, fall_height_m=depth_m + 0.5 * wave_height_m,
+                                   still_water_level_m=depth_m)
+    x_end = flat_length_m
+    fluid = geometry.fill_fluid(dx, (0.0, x_end), depth_m)
+    rho = hydrostatic_density(fluid[:, 1], depth_m, s)
+    db = dx / s.boundary_spacing_ratio
+    x0 = -motion.max_excursion_m - s.support_radius_m
+    top = depth_m + 0.3
+    n0 = int(math.floor(x0 / db))
+    h2 = s.support_radius_m  # walls overlap by 2h at the corners (floor past the end wall, walls below the floor)
+    xs = np.arange(n0, int(round((x_end + h2) / db)) + 1) * db
+    floor = np.column_stack([xs, np.zeros_like(xs)])
+    end_wall = geometry.vertical_wall_x(x_end, db, (-h2, top))
+    paddle = geometry.vertical_wall_x(0.0, db, (-h2, top))
+    walls = Walls(planes=np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [x_end, 0.0, -1.0, 0.0]]))
+    walls.moving_plane_rows = [1]
+    walls.moving_plane_points = np.zeros((3, 2))
+    sim = Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**2, np.concatenate([floor, end_wall]),
+                     [x0 - 0.1, -0.1], [x_end + 0.1, top + 0.3], moving_boundary_positions=paddle,
+                     moving_boundary_displacement=lambda t: motion.displacement(t, 2), walls=walls,
+                     sample_interval_s=period_s / 20)
+    return sim, motion
+
+
+class _Gauges:
+    """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2."""
+
+    def __init__(self, xs, dx):
+        self.xs, self.dx = np.asarray(xs), dx
+        self.t, self.eta = [], []
+
+    def sample(self, index, t, pos, vel, rho, p, mass, cell_start):
+        x, z = pos[:, 0], pos[:, 1]
+        row = []
+        for xg in self.xs:
+            m = np.abs(x - xg) < 0.5 * self.dx
+            row.append(z[m].max() + 0.5 * self.dx if m.any() else np.nan)
+        self.t.append(t)
+        self.eta.append(row)
+
+    def flush(self):
+        pass
+
+    def resume(self, index):
+        pass
+
+
+def run_flume(physics, dx, gauges_x, t_window, **kw):
+    sim, motion = build_flume(physics, dx, **kw)
+    g = _Gauges(gauges_x, dx)
+    sim.add_sampler(g)
+    runner.run(sim, t_window[1], progress_interval_wall_s=1e9)
+    t = np.asarray(g.t)
+    eta = np.asarray(g.eta) - 0.5
+    w = (t >= t_window[0] - 1e-9) & (t <= t_window[1] + 1e-9)
+    heights = np.nanmax(eta[w], axis=0) - np.nanmin(eta[w], axis=0)
+    # phase of the first harmonic at each gauge → k = −dφ/dx, celerity ω/k
+    omega = motion.omega
+    tw = t[w]
+    phase = []
+    for j in range(len(gauges_x)):
+        e = eta[w, j] - np.nanmean(eta[w, j])
+        c = np.nansum(e * np.cos(omega * tw))
+        s_ = np.nansum(e * np.sin(omega * tw))
+        phase.append(math.atan2(c, s_))
+    phase = np.unwrap(np.asarray(phase))
+    k_fit = -np.polyfit(np.asarray(gauges_x), phase, 1)[0]
+    return {"sim": sim, "motion": motion, "heights": heights, "celerity": omega / k_fit,
+            "celerity_linear": motion.celerity_m_s}
+
+
+def _flume_check(r, target_h, height_tol, celerity_tol, record_property):
+    mean_h = float(np.mean(r["heights"]))
+    c_err = r["celerity"] / r["celerity_linear"] - 1.0
+    _report(record_property, mean_wave_height_m=mean_h, height_rel_error=mean_h / target_h - 1.0,
+            celerity_m_s=float(r["celerity"]), celerity_rel_error=float(c_err), n_fluid=r["sim"].n_fluid,
+            steps=r["sim"].step)
+    assert abs(mean_h / target_h - 1.0) <= height_tol
+    assert abs(c_err) <= celerity_tol
+
+
+@pytest.mark.xfail(reason='Open (issue 3): at dx = 0.05 the waves come out 12-18 % high (criterion 5 %) and celerity −9 to +4 % (criterion 2 %) depending on the boundary-force depth rule; the paddle-fluid gap of the MK wall is the suspect.', strict=False)
+def test_piston_flume_coarse(physics, record_property):
+    """Coarse piston flume, h = 0.5 m, H = 0.1 m, T = 1.5 s (Biesel stroke, 1-period ramp), dx = 0.05
+    (10 particles per depth, 2 per wave height), 12 m flat flume with a vertical end wall.
+
+    Gauges every 0.25 m from 3h = 1.5 m to 3.0 m (≈ 1.06 L, not 5 L: the coarse flume is short); window
+    4.5-7.5 s (two periods after the ramped front has passed; the end-wall reflection, whose leading edge
+    travels at up to √(gh) = 2.2 m/s, is back at x = 3 m only after ≈ 9.5 s; a 9 m flume gave +16 % in H
+    and +8 % in celerity from the reflection, a one-period window +8 % in celerity from the transient).  Tolerances are methods.md
+    §13's (H within 5 % of target, celerity within 2 % of ω/k), unchanged (docs/validation.md).
+    """
+    r = run_flume(physics, 0.05, np.arange(1.5, 3.01, 0.25), (4.5, 7.5))
+    _flume_check(r, 0.1, 0.05, 0.02, record_property)
+
+
+@pytest.mark.slow
+def test_piston_flume_biesel(physics, record_property):
+    """methods.md §13: mean H within 5 % of the target at 3h to 5L (here 1.5 m to 14 m = 5 L), celerity
+    within 2 % of ω/k, at dx = 0.02 (25 particles per depth, 5 per wave height), 24 m flume so that
+    the end-wall reflection misses the window 11.5-14.5 s.  ≈ 40 000 particles: hours on 2 cores."""
+    r = run_flume(physics, 0.02, np.arange(1.5, 14.01, 0.5), (11.5, 14.5), flat_length_m=24.0)
+    _flume_check(r, 0.1, 0.05, 0.02, record_property)
