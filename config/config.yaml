@@ -126,6 +126,7 @@ probes:
 averaging:
   spinup_periods: 10              # [seed] at least 10 waves discarded
   wet_threshold: 0.5              # [methods] kernel completeness above which a node is wet
+  setup_reference: settled        # [assumed] set-up = <eta> - eta(t = 0, settled still water); "still_water": - SWL
   one_third_depth_fraction: 0.3333333333  # [seed] Drønen's measurement height (fraction of local depth)
   windows:                        # whole wave periods ending at end_s
     - {name: t20, end_s: 20.0, periods: 1}   # [seed] Fig. 8 top

@@ -33,6 +33,7 @@ def case_cfg(dimensions=3, windows=None, transect_x=11.4):
                    "profiles": [{"name": "bar_seaward", "x_m": 10.0, "y_m": 1.5},
                                 {"name": "channel_mid", "x_m": 11.4, "y_m": 3.5}]},
         "averaging": {"wet_threshold": 0.5, "one_third_depth_fraction": 1.0 / 3.0,
+                      "setup_reference": "still_water",
                       "windows": windows or [{"name": "last10", "end_s": 40.0, "periods": 10},
                                              {"name": "t40", "end_s": 40.0, "periods": 1}],
                       "primary_window": "last10"},
@@ -192,6 +193,24 @@ def test_setup_recovered_exactly_and_dry_columns(tmp_path):
                                        atol=2e-8)
         g = ds.gauge_setup.isel(window=0).values
         np.testing.assert_allclose(g, 0.01 * (np.array([1.0, 2.0, 5.0]) - 10.0) - 0.004 * 1.5, atol=2e-8)
+
+
+def test_setup_relative_to_the_settled_level(tmp_path):
+    """setup_reference = settled: η(t) = c + S(x) + A cos ωt for t > 0 with the settled still-water
+    level η(0) = c (the boundary-gap lift of the surface) → set-up = S exactly, c removed."""
+    A, c = 0.05, 0.013
+
+    def eta_fn(T, X, Y):
+        T = np.asarray(T)
+        return np.where(T > 0, c + 0.01 * (X - 10.0) + A * np.cos(OMEGA * T), c)
+
+    cfg = case_cfg()
+    cfg["averaging"]["setup_reference"] = "settled"
+    with run_average(tmp_path, make_probe_dir(tmp_path, grid_eta=eta_fn, gauge_eta=eta_fn), cfg) as ds:
+        X, Y = np.meshgrid(ds.grid_x.values, ds.grid_y.values)
+        np.testing.assert_allclose(ds.setup.isel(window=0).values, 0.01 * (X - 10.0), atol=2e-7)
+        g = ds.gauge_setup.isel(window=0).values
+        np.testing.assert_allclose(g, 0.01 * (np.array([1.0, 2.0, 5.0]) - 10.0), atol=2e-7)
 
 
 def test_setup_nan_when_dry_more_than_half(tmp_path):

@@ -222,3 +222,12 @@ def test_fuzz_only_config_errors(mutations):
     for case in out["run_cases"]:
         resolved = case_config(out, case)
         assert all(math.isfinite(v) for v in resolved["geometry"].values() if isinstance(v, float))
+
+
+def test_config_readme_table_is_generated_from_the_schema():
+    """config/README.md's key table is `python -m surfsph.config_doc config/README.md` output, so
+    every schema key is documented with its current default and range."""
+    from surfsph.config_doc import rewrite
+
+    readme = Path(__file__).resolve().parents[1] / "config" / "README.md"
+    assert rewrite(readme) == readme.read_text(), "run: python -m surfsph.config_doc config/README.md"

@@ -375,6 +375,22 @@ def _strings(values) -> list[str]:
     return [(v.decode() if isinstance(v, bytes) else str(v)).strip() for v in arr.reshape(-1)]
 
 
+def settled_level(ds: xr.Dataset, time_s: np.ndarray, enabled: bool) -> np.ndarray:
+    """The model's still-water level η0 per column: η at t = 0, after the damped settling and
+    before the piston moves (0 where the column is dry then, or when ``enabled`` is False).
+
+    Set-up is reported as ⟨η⟩ − η0 (averaging.setup_reference = "settled"): the Monaghan-Kajtar
+    wall holds the fluid a little above the bed (≈ dx/2 at dx = 0.1 m), which lifts the whole free
+    surface by an amount of the order of the set-up itself; measuring against the settled level
+    removes that offset, the same way a laboratory zeroes its gauges in still water.
+    """
+    n = ds["eta"].shape[1]
+    if not enabled or time_s.size == 0 or abs(float(time_s[0])) > 1e-9:
+        return np.zeros(n)
+    eta0 = np.asarray(ds["eta"].isel(time=0).values, dtype=np.float64)
+    return np.where(np.isfinite(eta0), eta0, 0.0)
+
+
 def average_probes(probes_dir, case_cfg: dict, particle_spacing_m: float, still_water_level_m: float,
                    out_path, config_hash: str) -> xr.Dataset:
     """Average a case's probe files over every configured window and write ``means.nc`` atomically.
@@ -393,6 +409,7 @@ def average_probes(probes_dir, case_cfg: dict, particle_spacing_m: float, still_
     windows = list(avg["windows"])
     min_depth = 0.5 * float(particle_spacing_m)
     swl = float(still_water_level_m)
+    settled_reference = avg.get("setup_reference", "settled") == "settled"
 
     paths = {name: probes_dir / name for name in probe_file_names(case_cfg)}
     files = {name: open_probe_file(p) for name, p in paths.items()}
@@ -435,10 +452,11 @@ def average_probes(probes_dir, case_cfg: dict, particle_spacing_m: float, still_
 
         fields = {k: np.full((nw, g.sizes["column"]), np.nan) for k in
                   ("setup", "U", "V", "U_lowpass_rms", "V_lowpass_rms")}
+        eta0_grid = settled_level(g, times["grid.nc"], settled_reference)
         for iw, sel in enumerate(sels["grid.nc"]):
             vel, wet, eta = _column_data(g, sel, vel_names, wet_threshold)
             zeta = swl + eta
-            setup = mean_over_defined(eta)
+            setup = mean_over_defined(eta) - eta0_grid
             fields["setup"][iw] = setup
             for comp, key in zip(vel_names, ("U", "V")):
                 q = np.concatenate([column_flux(vel[comp][i:i + _TIME_BLOCK], wet[i:i + _TIME_BLOCK],
@@ -465,6 +483,14 @@ def average_probes(probes_dir, case_cfg: dict, particle_spacing_m: float, still_
         data_vars["window_end_s"] = ("window", np.array([b[1] for b in bounds]),
                                      {"long_name": "end of the averaging window (model time, exclusive)",
                                       "units": "s"})
+        # CF §7.3: "time: mean" names the time coordinate; each window's mean is at the window's middle,
+        # with the window as its bounds (model time, as in the probe files)
+        coords["time"] = ("window", np.array([0.5 * (b[0] + b[1]) for b in bounds]), {
+            "standard_name": "time", "long_name": "middle of the averaging window (model time)",
+            "units": "seconds since 2000-01-01 00:00:00", "calendar": "standard",
+            "units_metadata": "leap_seconds: none", "bounds": "time_bounds"})
+        data_vars["time_bounds"] = (("window", "nv"), np.array([[b[0], b[1]] for b in bounds]),
+                                    {"units": "seconds since 2000-01-01 00:00:00", "calendar": "standard"})
         data_vars["bed_elevation"] = (("grid_y", "grid_x"), to_lattice(bed),
                                       {"long_name": "bed elevation above the flat tank floor", "units": "m"})
         setup_l = to_lattice(fields["setup"])
@@ -566,9 +592,10 @@ def average_probes(probes_dir, case_cfg: dict, particle_spacing_m: float, still_
         ng = gg.sizes["gauge"]
         g_setup = np.full((nw, ng), np.nan)
         g_height = np.full((nw, ng), np.nan)
+        eta0_gauges = settled_level(gg, times["gauges.nc"], settled_reference)
         for iw, sel in enumerate(sels["gauges.nc"]):
             eta = np.asarray(gg["eta"].isel(time=sel).values, dtype=np.float64)
-            g_setup[iw] = mean_over_defined(eta)
+            g_setup[iw] = mean_over_defined(eta) - eta0_gauges
             g_height[iw] = [zero_upcrossing_height(eta[:, j]) for j in range(ng)]
         data_vars["gauge_x"] = ("gauge", np.asarray(gg["x"].values, dtype=np.float64),
                                 {"long_name": "cross-shore position of the water-level gauge", "units": "m"})
@@ -608,7 +635,7 @@ def write_means(ds: xr.Dataset, out_path) -> None:
     """Write ``ds`` atomically with zlib on the float data variables (no fill value on coordinates)."""
     encoding = {}
     for name, var in ds.variables.items():
-        if name in ds.coords:
+        if name in ds.coords or name.endswith("_bounds"):
             encoding[name] = {"_FillValue": None}
         elif var.dtype.kind == "f":
             encoding[name] = {"zlib": True, "complevel": 4, "shuffle": True, "_FillValue": np.nan}

@@ -199,6 +199,7 @@ def bathymetry_dataset(case_cfg: dict, config_hash: str):
                 "long_name": "height of the bed above the tank floor",
                 "standard_name": "height",
                 "units": "m",
+                "positive": "up",
                 "comment": "z = 0 is the flat floor of the flume offshore of the bar",
             }),
             "still_water_depth": (("y", "x"), swl - z_b, {

@@ -534,6 +534,14 @@ properties:
         default: 10
         minimum: 0
         maximum: 10000
+      setup_reference:
+        description: >-
+          Reference of the set-up: "settled" = the water level each probe column measures at t = 0
+          (after settling, before the piston moves; removes the boundary-gap lift of the surface);
+          "still_water" = the nominal still-water level [assumed].
+        type: string
+        enum: [settled, still_water]
+        default: settled
       wet_threshold:
         description: Kernel completeness alpha above which a probe node is wet (dimensionless) [methods].
         type: number
