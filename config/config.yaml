@@ -66,7 +66,7 @@ physics:
   artificial_viscosity_alpha: 0.0 # [methods] off by default
   delta_sph_coefficient: 0.0      # [methods] off by default (0.1 when used)
   boundary_spacing_ratio: 3.0     # [seed] beta = dx / d_b
-  boundary_force_coefficient_2d: 0.62  # k_MK in K = k_MK g D, calibrated on the 2D hydrostatic tank (README)
+  boundary_force_coefficient_2d: 1.0   # [seed] K = g D; the t = 0 balance value 0.62 lets the paddle overrun the fluid (README)
   boundary_force_coefficient_3d: 0.4   # k_MK for 3D: twice the t = 0 balance value 0.19 (0.19 leaks at coarse corners; README)
   boundary_force_depth: local     # [assumed] D = still-water depth of the fluid particle ("uniform": scene depth, the seed's k = gD)
   boundary_depth_floor_ratio: 0.4 # [assumed] with "local", D is at least this fraction of the scene depth (about H)

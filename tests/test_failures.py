@@ -22,14 +22,17 @@ def _step_once(sim):
     sim.advance(1.0)
 
 
-def _assert_message(exc, quantity, *, particle=True):
+def _assert_message(exc, quantity, *, particle=True, sim=None):
+    """Check the message; return it and the named particle's index in the (re-sorted) arrays of
+    ``sim`` (messages name the persistent particle number, sim.ids)."""
     msg = str(exc.value)
     assert quantity in msg, msg
     assert re.search(r"step \d+, t = [0-9.]+ s", msg), msg
     if particle:
         m = MESSAGE.search(msg)
         assert m, msg
-        return msg, int(m.group(3))
+        number = int(m.group(3))
+        return msg, (int(np.flatnonzero(sim.ids == number)[0]) if sim is not None else number)
     return msg, None
 
 
@@ -56,7 +59,7 @@ def test_density_out_of_range(physics, make_dambreak):
     sim.rho[5] = 1.4 * sim.settings.reference_density_kg_m3
     with pytest.raises(SimulationUnstable) as exc:
         _step_once(sim)
-    msg, i = _assert_message(exc, "density above its limit")
+    msg, i = _assert_message(exc, "density above its limit", sim=sim)
     assert "allowed 700 to 1300" in msg and "rho = 1" in msg
 
 
@@ -76,7 +79,7 @@ def test_particle_leaves_domain(physics, make_dambreak):
     sim.vel[top] = (0.0, 20.0)
     with pytest.raises(SimulationUnstable) as exc:
         runner.run(sim, 0.05, progress_interval_wall_s=1e9)
-    msg, i = _assert_message(exc, "left the domain box")
+    msg, i = _assert_message(exc, "left the domain box", sim=sim)
     assert sim.pos[i, 1] > sim.box_upper[1]
 
 
@@ -88,7 +91,7 @@ def test_particle_crosses_wall_plane(physics, make_dambreak):
     sim.pos[i, 0] = -0.6 * dx
     with pytest.raises(SimulationUnstable) as exc:
         _step_once(sim)
-    msg, j = _assert_message(exc, "crossed a wall")
+    msg, j = _assert_message(exc, "crossed a wall", sim=sim)
     assert f"{sim.settings.wall_tolerance_m:.4f} m" in msg
 
 
@@ -141,7 +144,7 @@ def test_beta_one_leaks(physics, make_dambreak):
     sim = make_dambreak(physics, a_over_dx=10, velocity=(-1.5, 0.0))
     with pytest.raises(SimulationUnstable) as exc:
         runner.run(sim, 0.03, progress_interval_wall_s=1e9)
-    msg, i = _assert_message(exc, "crossed a wall")
+    msg, i = _assert_message(exc, "crossed a wall", sim=sim)
     print("\nbeta = 1:", msg)
 
 

@@ -88,3 +88,12 @@ def test_invalid_config_stops_snakemake(workdir):
     proc = run(workdir, "-n", "--cores", "2", "--configfile", "config/bad.yaml", check=False)
     assert proc.returncode != 0
     assert "cfl_factr" in proc.stdout + proc.stderr
+
+
+def test_slurm_profile_dry_run(workdir):
+    """profiles/slurm plans the full study as cluster jobs (dry run; needs the executor plugin,
+    part of the test extras)."""
+    pytest.importorskip("snakemake_executor_plugin_slurm")
+    proc = run(workdir, "-n", "--profile", "profiles/slurm", "--workflow-profile", "none")
+    out = proc.stdout + proc.stderr
+    assert "rule simulate" in out and "--threads 8" in out and "cpus_per_task=8" in out

@@ -3,6 +3,7 @@
 # Resources are per job; adjust slurm_partition / slurm_account to your site.
 executor: slurm
 jobs: 20
+cores: 256           # upper bound on the threads a job may ask for (the cluster enforces cpus_per_task)
 printshellcmds: true
 show-failed-logs: true
 rerun-incomplete: true
@@ -14,7 +15,7 @@ default-resources:
   # slurm_partition: "compute"
   # slurm_account: "myproject"
 set-threads:
-  simulate: 8
+  - simulate=8
 set-resources:
   simulate:
     runtime: 2880      # minutes (48 h): a 0.02 m 3D run is long; it resumes from its checkpoint

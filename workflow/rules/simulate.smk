@@ -14,7 +14,7 @@ rule simulate:
         "logs/simulate/{case}_dx{dx}.log",
     benchmark:
         "benchmarks/results/simulate/{case}_dx{dx}.tsv"
-    threads: workflow.cores
+    threads: 2  # this machine; on more cores: --set-threads simulate=N (profiles/slurm sets 8)
     params:
         # Rerun trigger: what decides the run's result (not the list of config files).
         stage_hash=lambda wc: surfsph_config.stage_hash(case_cfg(wc.case), "simulate", float(wc.dx)),

@@ -281,10 +281,12 @@ properties:
         maximum: 10.0
       boundary_force_coefficient_2d:
         description: >-
-          k_MK in the Monaghan-Kajtar force scale K = k_MK g D (dimensionless) for 2D scenes,
-          calibrated on the 2D hydrostatic tank (bottom layer in force balance at t = 0; README).
+          k_MK in the Monaghan-Kajtar force scale K = k_MK g D (dimensionless) for 2D scenes: the
+          seed's K = g D; the hydrostatic tank's t = 0 force balance is 0.62, which leaves no margin for
+          the piston's dynamic load (a particle crosses the paddle at t = 4.55 s in the 2D bar-line run
+          at dx = 0.04 m; README).
         type: number
-        default: 0.62
+        default: 1.0
         exclusiveMinimum: 0.0
         maximum: 100.0
       boundary_force_coefficient_3d:

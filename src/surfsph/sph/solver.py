@@ -155,6 +155,7 @@ class Simulation:
         self.vel = np.ascontiguousarray(fluid_velocities, dtype=np.float64).reshape(n, d).copy()
         self.rho = np.ascontiguousarray(fluid_densities, dtype=np.float64).reshape(n).copy()
         self.mass = np.ascontiguousarray(fluid_masses, dtype=np.float64).reshape(n).copy()
+        self.ids = np.arange(n, dtype=np.int64)  # persistent particle numbers (arrays are re-sorted)
         self.grid = CellGrid.covering(domain_lower, domain_upper, s.support_radius_m + s.neighbour_skin_m)
         self.box_lower = np.asarray(domain_lower, dtype=np.float64)
         self.box_upper = np.asarray(domain_upper, dtype=np.float64)
@@ -211,7 +212,7 @@ class Simulation:
         s, g = self.settings, self.grid
         order, self.cell_start = sort_points(self.pos, g)
         if not np.array_equal(order, np.arange(order.size)):
-            for name in ("pos", "vel", "rho", "mass", "vel_prev", "rho_prev", "tau", "nu_t"):
+            for name in ("pos", "vel", "rho", "mass", "ids", "vel_prev", "rho_prev", "tau", "nu_t"):
                 arr = getattr(self, name)
                 if arr is not None:
                     setattr(self, name, np.ascontiguousarray(arr[order]))
@@ -379,7 +380,11 @@ class Simulation:
             i = int(np.flatnonzero(self._codes)[0])
             code = int(self._codes[i])
             what = integrate.FAILURE_NAMES[code]
-            if code in (integrate.DENSITY_LOW, integrate.DENSITY_HIGH):
+            if code == integrate.NOT_FINITE:
+                bad_q = [q for q, arr in (("position", self.pos[i]), ("velocity", self.vel[i]),
+                                          ("density", np.atleast_1d(self.rho[i]))) if not np.all(np.isfinite(arr))]
+                what = f"non-finite {', '.join(bad_q)}"
+            elif code in (integrate.DENSITY_LOW, integrate.DENSITY_HIGH):
                 what += (f": rho = {self.rho[i]:.1f} kg/m3, allowed {s.density_ratio_min * rho0:.0f} to "
                          f"{s.density_ratio_max * rho0:.0f}")
             elif code == integrate.OUTSIDE_DOMAIN:
@@ -411,7 +416,7 @@ class Simulation:
     def _fail(self, message: str, particle: int | None) -> None:
         where = ""
         if particle is not None:
-            where = (f", particle {particle} at ({', '.join(f'{v:.4f}' for v in self.pos[particle])}) m "
+            where = (f", particle {int(self.ids[particle])} at ({', '.join(f'{v:.4f}' for v in self.pos[particle])}) m "
                      f"moving at ({', '.join(f'{v:.3f}' for v in self.vel[particle])}) m/s")
         raise SimulationUnstable(f"unstable at step {self.step}, t = {self.time_s:.5f} s{where}: {message}")
 
@@ -434,7 +439,7 @@ class Simulation:
         }
 
     # ------------------------------------------------------------------ state for checkpoints
-    STATE_ARRAYS = ("pos", "vel", "rho", "mass", "moving_base", "vel_prev", "rho_prev")
+    STATE_ARRAYS = ("pos", "vel", "rho", "mass", "ids", "moving_base", "vel_prev", "rho_prev")
     STATE_SCALARS = ("time_s", "step", "next_sample_index", "dt_initial")
 
     def state(self) -> dict:
