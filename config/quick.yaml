@@ -1,21 +1,21 @@
 # First-look overlay: snakemake --cores 2 --configfile config/quick.yaml
-# A 2D (x-z) test 3* run along the bar centreline at dx = 0.03 m for 24 s (16 waves), averaged
-# over the last 6 periods after a 10-period spin-up.  Target: roughly 10-20 min on 2 cores
-# (numbers to be retuned once the solver is measured).
+# A 2D (x-z) test 3* run along the bar centreline at dx = 0.04 m for 15 s (10 waves), averaged
+# over the last 4 periods after a 6-period spin-up.  Measured: the 2D bar line at dx = 0.04 m runs
+# 60-100 steps/s (dt 4.7e-4 s), so 15.5 s is ~33 000 steps: 6-10 min for the simulation.
 run_cases: [quick]
 
 cases:
   quick:
-    description: "First look: 2D test 3* along the bar centreline y = 1.5 m, dx = 0.03 m, 24 s"
+    description: "First look: 2D test 3* along the bar centreline y = 1.5 m, dx = 0.04 m, 15 s"
     crest_depth_m: 0.10
-    particle_spacings_m: [0.03]
+    particle_spacings_m: [0.04]
     dimensions: 2
     line_y_m: 1.5
     overrides:
       run:
-        duration_s: 24.0
+        duration_s: 15.0
       averaging:
-        spinup_periods: 10
+        spinup_periods: 6
         windows:
-          - {name: last6, end_s: 24.0, periods: 6}
-        primary_window: last6
+          - {name: last4, end_s: 15.0, periods: 4}
+        primary_window: last4
