@@ -133,3 +133,58 @@ averaging:
     - {name: t40, end_s: 40.0, periods: 1}   # [seed] Fig. 8 bottom
     - {name: last10, end_s: 40.0, periods: 10}
   primary_window: last10          # window used for findings, comparisons and study charts
+
+# The stability study (issue 6): `snakemake --cores 2 stability` (its own target, not in rule all).
+# Cheap 2D scenes, the physics defaults above as the centre of every sweep; results/stability/.
+stability:
+  workers: 2                      # parallel runs (processes with 1 Numba thread each)
+  run_wall_limit_s: 900           # a run still going after this much wall time is "budget_exceeded"
+  baseline_scenes: [tank, dambreak, flume]
+  scenes:
+    tank:                         # methods.md §13 hydrostatic tank
+      particle_spacing_m: 0.02
+      width_m: 1.0
+      depth_m: 0.4
+      settling_duration_s: 0.2
+      duration_s: 1.0
+    dambreak:                     # Martin & Moyce (1952), n^2 = 2
+      column_width_m: 0.05715     # a = 2.25 in, as in the experiment
+      width_over_dx: 10           # a/dx (20: front error 0.26, 3 s wall; the sweep's cost grows as (a/dx)^3)
+      tank_length_widths: 5.0
+      initial_velocity_m_s: 0.0
+      duration_dimensionless: 3.0 # T = t sqrt(2 g / a); the front reaches the far wall at T ~ 2.6
+    flume:                        # piston flume, flat bed then a 1:5 beach
+      depth_m: 0.15
+      wave_height_m: 0.04
+      period_s: 1.0
+      height_over_dx: 2.0         # H/dx of the flume's other sweeps (dx = H / this)
+      flat_length_m: 2.5
+      beach_slope: 0.2
+      ramp_periods: 1.0
+      settling_duration_s: 0.2
+      duration_s: 4.5
+      window_start_s: 2.5
+      gauges_x_min_m: 0.45        # 3 h from the paddle
+      gauges_x_max_m: 1.45
+      gauge_spacing_m: 0.1
+  sweeps:                         # one at a time around the physics defaults, on the listed scenes
+    cfl_factor: {values: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0], scenes: [dambreak, tank]}
+    boundary_spacing_ratio: {values: [1.0, 1.5, 2.0, 3.0], scenes: [dambreak, tank, flume]}
+    height_over_dx: {values: [2.0, 3.0, 4.0], scenes: [flume]}
+    shepard_interval_steps: {values: [0, 1, 20, 100], scenes: [tank, flume]}
+    artificial_viscosity_alpha: {values: [0.0, 0.01, 0.1, 0.5], scenes: [tank, dambreak, flume]}
+    sound_speed_factor: {values: [3.0, 5.0, 10.0, 20.0], scenes: [dambreak, tank]}
+    integrator: {values: [predictor_corrector, verlet], scenes: [tank, dambreak, flume]}
+  pairs:                          # full products of two sweeps' values on one scene (heat maps)
+    - {x: cfl_factor, y: sound_speed_factor, scene: dambreak}
+    - {x: cfl_factor, y: boundary_spacing_ratio, scene: dambreak}
+    - {x: shepard_interval_steps, y: integrator, scene: tank}
+  tolerances:                     # sources: methods.md §4, §12, §13 and issue 6
+    hydrostatic_pressure_rel: 0.02  # [methods] §4: interior pressure within 2 %
+    penetration_dx: 0.0           # [methods] §4/§13: no penetration
+    surface_drop_dx: 0.5          # [methods] §13: surface drop < 0.5 dx
+    volume_drift_rel: 0.005       # issue 6: volume drift within 0.5 %
+    density_variation_rel: 0.01   # [methods] §12: c0 too low when delta rho / rho > 1 %
+    front_position: 0.15          # [methods] §13: dam-break front within 0.15 in Z
+    wave_height_rel: 0.05         # [methods] §13: mean H within 5 % of target
+    celerity_rel: 0.02            # [methods] §13: celerity within 2 % of omega / k

@@ -9,9 +9,11 @@ global sections with the case's ``overrides:`` merged over them.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import math
+import warnings
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -39,8 +41,15 @@ def schema_path() -> Path:
 
 
 def load_schema() -> dict:
-    with open(schema_path()) as fh:
-        return yaml.safe_load(fh)
+    """The schema (a fresh copy; parsed once per process with the C loader when available)."""
+    return copy.deepcopy(_parsed_schema(str(schema_path())))
+
+
+@functools.lru_cache(maxsize=4)
+def _parsed_schema(path: str) -> dict:
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    with open(path) as fh:
+        return yaml.load(fh, Loader=loader)
 
 
 def deep_merge(base: dict, override: Mapping) -> dict:
@@ -123,7 +132,55 @@ def validate_config(config: dict, schema: dict | None = None) -> dict:
     if missing:
         raise ConfigError(f"config key run_cases: case {missing[0]!r} is not defined under cases "
                           f"(defined: {', '.join(sorted(config.get('cases', {})))})")
+    for message in envelope_warnings(config):
+        warnings.warn(message, EnvelopeWarning, stacklevel=2)
     return config
+
+
+class EnvelopeWarning(UserWarning):
+    """A physics setting lies outside the stability envelope measured on this code (README)."""
+
+
+def envelope_warnings(config: dict) -> list[str]:
+    """Warnings (never errors) for physics settings outside the measured safe envelope.
+
+    The envelope is ``surfsph.stability.SAFE_ENVELOPE``: the range of each setting inside which
+    every scene of the stability sweep ran without a failure detector tripping (README "Stability
+    envelope (measured)").  The global ``physics`` section and every case's merged physics
+    (overrides included) are checked; each message names the key, the value and the range.
+    """
+    try:
+        from .stability import SAFE_ENVELOPE
+    except Exception:  # the check is advisory: never let it break validation
+        return []
+    sources = [("physics", config.get("physics"))]
+    for name, entry in (config.get("cases") or {}).items():
+        over = ((entry or {}).get("overrides") or {}).get("physics") if isinstance(entry, Mapping) else None
+        if isinstance(over, Mapping) and over:
+            sources.append((f"case {name}: physics", deep_merge(config.get("physics") or {}, over)))
+    out = []
+    for where, physics in sources:
+        if not isinstance(physics, Mapping):
+            continue
+        for key, allowed in SAFE_ENVELOPE.items():
+            if key not in physics:
+                continue
+            value = physics[key]
+            if isinstance(allowed, (set, frozenset)):
+                if not isinstance(value, str) or value not in allowed:
+                    out.append(f"{where}.{key} = {value!r} is outside the measured stability envelope "
+                               f"({', '.join(sorted(allowed))}); see README 'Stability envelope (measured)'")
+                continue
+            lo, hi = allowed
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                continue
+            if not (lo - 1e-12 <= v <= hi + 1e-12):
+                out.append(f"{where}.{key} = {value!r} is outside the measured stability envelope "
+                           f"{lo:g} to {hi:g} (runs outside it tripped a failure detector); see README "
+                           f"'Stability envelope (measured)'")
+    return out
 
 
 def _check_finite(obj, path: list) -> None:

@@ -155,7 +155,7 @@ class ProbeLayout:
                 data = {k: npz[k] for k in npz.files}
         except FileNotFoundError:
             raise DataError(f"probe layout {path} not found (written by the simulate stage)") from None
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError, NotImplementedError, RuntimeError) as exc:
             raise DataError(f"probe layout {path} is unreadable or corrupt ({exc})") from None
         try:
             version = int(data["format_version"])
@@ -488,7 +488,8 @@ def read_segment(path, n_nodes: int | None = None, *, samples: bool = True):
                     shape = read_header(fh)[0]
     except FileNotFoundError:
         raise DataError(f"probe segment {path} disappeared while reading") from None
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as exc:
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, NotImplementedError,
+            RuntimeError) as exc:
         raise DataError(f"probe segment {path} is truncated or corrupt ({type(exc).__name__}: {exc})"
                         ) from None
     m = SEGMENT_PATTERN.match(path.name)

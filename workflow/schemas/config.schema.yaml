@@ -576,3 +576,454 @@ properties:
         description: Name of the window used for findings, comparisons and study charts.
         type: string
         default: last10
+
+  stability:
+    description: >-
+      The stability study of issue 6 (surfsph stability, rule stability; not part of rule all):
+      cheap 2D scenes swept around the physics defaults, each run classified stable_accurate,
+      stable_inaccurate or unstable (README "Stability envelope (measured)").
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      workers:
+        description: Runs in parallel, each a process with one Numba thread [count].
+        type: integer
+        default: 2
+        minimum: 1
+        maximum: 256
+      run_wall_limit_s:
+        description: >-
+          Wall time after which a run that has not finished is stopped and reported as
+          budget_exceeded [s].
+        type: number
+        default: 900
+        minimum: 1
+        maximum: 1000000
+      baseline_scenes:
+        description: Scenes run once with all defaults (the centre of every sweep).
+        type: array
+        default: [tank, dambreak, flume]
+        uniqueItems: true
+        maxItems: 3
+        items: {enum: [tank, dambreak, flume]}
+      scenes:
+        description: Geometry and run length of the three cheap 2D scenes.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          tank:
+            description: Hydrostatic tank (methods.md section 13).
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              particle_spacing_m:
+                description: >-
+                  Particle spacing dx of the tank [m].
+                type: number
+                default: 0.02
+                minimum: 0.002
+                maximum: 0.2
+              width_m:
+                description: >-
+                  Tank width [m].
+                type: number
+                default: 1.0
+                minimum: 0.1
+                maximum: 10.0
+              depth_m:
+                description: >-
+                  Still-water depth of the tank [m].
+                type: number
+                default: 0.4
+                minimum: 0.05
+                maximum: 5.0
+              settling_duration_s:
+                description: >-
+                  Damped settling before t = 0 [s] (as run.settling_duration_s).
+                type: number
+                default: 0.2
+                minimum: 0.0
+                maximum: 10.0
+              duration_s:
+                description: >-
+                  Simulated time after settling [s]; the pressure profile is averaged over its last 20 %.
+                type: number
+                default: 1.0
+                minimum: 0.01
+                maximum: 1000.0
+          dambreak:
+            description: Martin & Moyce (1952) dam break, n^2 = 2 (methods.md section 13).
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              column_width_m:
+                description: >-
+                  Column width a [m]; the column is a wide and 2a high (Martin & Moyce n^2 = 2).
+                type: number
+                default: 0.05715
+                minimum: 0.005
+                maximum: 5.0
+              width_over_dx:
+                description: >-
+                  Particles across the column, a / dx (dimensionless).
+                type: number
+                default: 10
+                minimum: 4
+                maximum: 200
+              tank_length_widths:
+                description: >-
+                  Tank length in column widths, L / a (dimensionless).
+                type: number
+                default: 5.0
+                minimum: 2.0
+                maximum: 50.0
+              initial_velocity_m_s:
+                description: >-
+                  Initial x velocity of the whole column [m/s] (negative: thrown at the back wall).
+                type: number
+                default: 0.0
+                minimum: -20.0
+                maximum: 20.0
+              duration_dimensionless:
+                description: >-
+                  Run length in T = t sqrt(2 g / a) (dimensionless); the front error uses T = 0.25 to 2.5.
+                type: number
+                default: 3.0
+                minimum: 0.1
+                maximum: 20.0
+          flume:
+            description: Piston flume over a flat bed ending in a plane beach (methods.md sections 9, 13).
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              depth_m:
+                description: >-
+                  Still-water depth h over the flat bed [m].
+                type: number
+                default: 0.15
+                minimum: 0.02
+                maximum: 5.0
+              wave_height_m:
+                description: >-
+                  Target wave height H (Biesel stroke) [m].
+                type: number
+                default: 0.04
+                minimum: 0.001
+                maximum: 2.0
+              period_s:
+                description: >-
+                  Wave period T [s].
+                type: number
+                default: 1.0
+                minimum: 0.1
+                maximum: 30.0
+              height_over_dx:
+                description: >-
+                  Particles per wave height H / dx of the flume runs (dimensionless); dx = H / this.
+                type: number
+                default: 2.0
+                minimum: 0.5
+                maximum: 100.0
+              flat_length_m:
+                description: >-
+                  Length of the flat bed from the paddle to the beach toe [m].
+                type: number
+                default: 2.5
+                minimum: 0.2
+                maximum: 100.0
+              beach_slope:
+                description: >-
+                  Beach slope (rise / run, dimensionless) from the toe to beach_top above still water.
+                type: number
+                default: 0.2
+                minimum: 0.01
+                maximum: 1.0
+              ramp_periods:
+                description: >-
+                  Ramp of the paddle motion in wave periods (dimensionless).
+                type: number
+                default: 1.0
+                minimum: 0.0
+                maximum: 20.0
+              settling_duration_s:
+                description: >-
+                  Damped settling before the paddle starts [s].
+                type: number
+                default: 0.2
+                minimum: 0.0
+                maximum: 10.0
+              duration_s:
+                description: >-
+                  Simulated time after settling [s].
+                type: number
+                default: 4.5
+                minimum: 0.1
+                maximum: 10000.0
+              window_start_s:
+                description: >-
+                  Start of the wave-measuring window [s] (the window ends at duration_s).
+                type: number
+                default: 2.5
+                minimum: 0.0
+                maximum: 10000.0
+              gauges_x_min_m:
+                description: >-
+                  First water-level gauge [m from the paddle's mean position].
+                type: number
+                default: 0.45
+                minimum: 0.0
+                maximum: 100.0
+              gauges_x_max_m:
+                description: >-
+                  Last water-level gauge [m].
+                type: number
+                default: 1.45
+                minimum: 0.0
+                maximum: 100.0
+              gauge_spacing_m:
+                description: >-
+                  Gauge spacing [m].
+                type: number
+                default: 0.1
+                minimum: 0.005
+                maximum: 10.0
+      sweeps:
+        description: >-
+          One-at-a-time sweeps: for each parameter, the values to run on the listed scenes with
+          every other setting at its default.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          cfl_factor:
+            description: >-
+              Time-step factor C (physics.cfl_factor) [methods] default 0.3.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              values:
+                description: Values to run, one run each (dimensionless).
+                type: array
+                default: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0]
+                minItems: 0
+                maxItems: 50
+                items: {type: number, minimum: 0.01, maximum: 1.0}
+              scenes:
+                description: Scenes the values run on (tank, dambreak, flume; empty = none).
+                type: array
+                default: [dambreak, tank]
+                uniqueItems: true
+                maxItems: 3
+                items: {enum: [tank, dambreak, flume]}
+          boundary_spacing_ratio:
+            description: >-
+              Boundary spacing ratio beta = dx / d_b (physics.boundary_spacing_ratio) [seed] default 3.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              values:
+                description: Values to run, one run each (dimensionless).
+                type: array
+                default: [1.0, 1.5, 2.0, 3.0]
+                minItems: 0
+                maxItems: 50
+                items: {type: number, minimum: 1.0, maximum: 10.0}
+              scenes:
+                description: Scenes the values run on (tank, dambreak, flume; empty = none).
+                type: array
+                default: [dambreak, tank, flume]
+                uniqueItems: true
+                maxItems: 3
+                items: {enum: [tank, dambreak, flume]}
+          height_over_dx:
+            description: >-
+              Particles per wave height H / dx of the flume (flume only; cost grows as (H/dx)^3).
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              values:
+                description: Values to run, one run each (dimensionless).
+                type: array
+                default: [2.0, 3.0, 4.0]
+                minItems: 0
+                maxItems: 50
+                items: {type: number, minimum: 0.5, maximum: 100.0}
+              scenes:
+                description: Scenes the values run on (tank, dambreak, flume; empty = none).
+                type: array
+                default: [flume]
+                uniqueItems: true
+                maxItems: 3
+                items: {enum: [tank, dambreak, flume]}
+          shepard_interval_steps:
+            description: >-
+              Shepard filter interval in steps, 0 = off (physics.shepard_interval_steps) [seed] default 20.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              values:
+                description: Values to run, one run each (steps).
+                type: array
+                default: [0, 1, 20, 100]
+                minItems: 0
+                maxItems: 50
+                items: {type: integer, minimum: 0, maximum: 1000000}
+              scenes:
+                description: Scenes the values run on (tank, dambreak, flume; empty = none).
+                type: array
+                default: [tank, flume]
+                uniqueItems: true
+                maxItems: 3
+                items: {enum: [tank, dambreak, flume]}
+          artificial_viscosity_alpha:
+            description: >-
+              Monaghan artificial viscosity alpha (physics.artificial_viscosity_alpha) [methods] default 0.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              values:
+                description: Values to run, one run each (dimensionless).
+                type: array
+                default: [0.0, 0.01, 0.1, 0.5]
+                minItems: 0
+                maxItems: 50
+                items: {type: number, minimum: 0.0, maximum: 1.0}
+              scenes:
+                description: Scenes the values run on (tank, dambreak, flume; empty = none).
+                type: array
+                default: [tank, dambreak, flume]
+                uniqueItems: true
+                maxItems: 3
+                items: {enum: [tank, dambreak, flume]}
+          sound_speed_factor:
+            description: >-
+              Sound-speed factor of c0 (physics.sound_speed_factor) [methods] default 10.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              values:
+                description: Values to run, one run each (dimensionless).
+                type: array
+                default: [3.0, 5.0, 10.0, 20.0]
+                minItems: 0
+                maxItems: 50
+                items: {type: number, minimum: 1.0, maximum: 100.0}
+              scenes:
+                description: Scenes the values run on (tank, dambreak, flume; empty = none).
+                type: array
+                default: [dambreak, tank]
+                uniqueItems: true
+                maxItems: 3
+                items: {enum: [tank, dambreak, flume]}
+          integrator:
+            description: >-
+              Time integrator (physics.integrator) [methods] default predictor_corrector.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              values:
+                description: Values to run, one run each (names).
+                type: array
+                default: [predictor_corrector, verlet]
+                minItems: 0
+                maxItems: 50
+                items: {enum: [predictor_corrector, verlet]}
+              scenes:
+                description: Scenes the values run on (tank, dambreak, flume; empty = none).
+                type: array
+                default: [tank, dambreak, flume]
+                uniqueItems: true
+                maxItems: 3
+                items: {enum: [tank, dambreak, flume]}
+      pairs:
+        description: >-
+          Parameter pairs run as the full product of their sweeps' values on one scene, one heat
+          map each (x and y name sweeps keys).
+        type: array
+        default:
+          - {x: cfl_factor, y: sound_speed_factor, scene: dambreak}
+          - {x: cfl_factor, y: boundary_spacing_ratio, scene: dambreak}
+          - {x: shepard_interval_steps, y: integrator, scene: tank}
+        maxItems: 20
+        items:
+          type: object
+          additionalProperties: false
+          required: [x, y, scene]
+          properties:
+            x: {description: "Sweep on the heat map's x axis.", enum: [cfl_factor, boundary_spacing_ratio, height_over_dx, shepard_interval_steps, artificial_viscosity_alpha, sound_speed_factor, integrator]}
+            y: {description: "Sweep on the heat map's y axis.", enum: [cfl_factor, boundary_spacing_ratio, height_over_dx, shepard_interval_steps, artificial_viscosity_alpha, sound_speed_factor, integrator]}
+            scene: {description: "Scene the pair runs on.", enum: [tank, dambreak, flume]}
+      tolerances:
+        description: Accuracy tolerances of the classification, each with its source.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          hydrostatic_pressure_rel:
+            description: >-
+              Tank: largest relative error of the depth-binned interior pressure vs rho0 g (SWL - z) (dimensionless) [methods] section 4: 2 %.
+            type: number
+            default: 0.02
+            minimum: 0.0
+            maximum: 10.0
+          penetration_dx:
+            description: >-
+              Largest distance of a fluid particle beyond a wall or below the bed, in dx (dimensionless) [methods] sections 4, 13: no penetration.
+            type: number
+            default: 0.0
+            minimum: 0.0
+            maximum: 10.0
+          surface_drop_dx:
+            description: >-
+              Tank: mean drop of the free surface, in dx (dimensionless) [methods] section 13: below 0.5 dx.
+            type: number
+            default: 0.5
+            minimum: 0.0
+            maximum: 100.0
+          volume_drift_rel:
+            description: >-
+              Relative drift of the fluid volume sum(m / rho) from t = 0 to the end (dimensionless); issue 6: 0.5 %.
+            type: number
+            default: 0.005
+            minimum: 0.0
+            maximum: 10.0
+          density_variation_rel:
+            description: >-
+              99th percentile over particles of abs(rho / rho0 - 1), largest in time (dimensionless) [methods] section 12: 1 %.
+            type: number
+            default: 0.01
+            minimum: 0.0
+            maximum: 10.0
+          front_position:
+            description: >-
+              Dam break: largest abs(Z - Z_Martin-Moyce(T + 0.175)) for T = 0.25 to 2.5 (dimensionless) [methods] section 13: 0.15.
+            type: number
+            default: 0.15
+            minimum: 0.0
+            maximum: 100.0
+          wave_height_rel:
+            description: >-
+              Flume: relative error of the mean wave height at the gauges vs the target H (dimensionless) [methods] section 13: 5 %.
+            type: number
+            default: 0.05
+            minimum: 0.0
+            maximum: 10.0
+          celerity_rel:
+            description: >-
+              Flume: relative error of the celerity from the first-harmonic phase gradient vs omega / k (dimensionless) [methods] section 13: 2 %.
+            type: number
+            default: 0.02
+            minimum: 0.0
+            maximum: 10.0

@@ -1,0 +1,294 @@
+"""The stability study (issue 6): detectors trip for settings known to fail, the defaults survive a
+long 2D run, volume drift over 100 wave periods, and the sweep machinery (plan, classify, CLI).
+
+Measured numbers are printed (run with -s); the envelope itself is README "Stability envelope
+(measured)", produced by `snakemake --cores 2 stability`."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import math
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from surfsph import stability
+from surfsph.config import EnvelopeWarning, envelope_warnings, load_config, read_yaml, validate_config
+from surfsph.errors import SimulationUnstable
+from surfsph.sph import runner
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / "config" / "config.yaml"
+MESSAGE = re.compile(r"^unstable at step (\d+), t = (-?[0-9.]+) s, particle (\d+) at \(([-0-9., ]+)\) m "
+                     r"moving at \(([-0-9., ]+)\) m/s: (.+)$")
+
+@pytest.fixture(autouse=True)
+def _restore_surfsph_logging():
+    """In-process CLI calls add a stderr handler to the "surfsph" logger bound to this test's
+    captured stderr; remove it afterwards, or a later test's log lines hit a closed stream."""
+    import logging
+
+    logger = logging.getLogger("surfsph")
+    handlers, level = list(logger.handlers), logger.level
+    yield
+    for h in list(logger.handlers):
+        if h not in handlers:
+            logger.removeHandler(h)
+    logger.setLevel(level)
+
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config([CONFIG])
+
+
+@pytest.fixture
+def stab(cfg):
+    return copy.deepcopy(cfg["stability"])
+
+
+# --------------------------------------------------------------------------- settings known to fail
+def _dambreak_scale(a=0.05715):
+    return math.sqrt(2 * 9.81 / a)
+
+
+@pytest.mark.usefixtures("single_thread")
+def test_cfl_one_trips_a_detector_on_the_tank(physics):
+    """C = 1.0 (the schema's maximum) on the 1 m x 0.4 m tank at dx = 0.02: the sweep measured a
+    density collapse at t = 0.27 s (C = 0.8 runs, with Δρ/ρ 8 %).  The message names step, time,
+    particle, position, velocity and the quantity with its limit; C = 0.3 runs through (the sweep
+    baseline; tests/test_failures.py has the dam-break control)."""
+    physics["cfl_factor"] = 1.0
+    sim = stability.build_tank(physics, dx=0.02, width_m=1.0, depth_m=0.4, settling_duration_s=0.2)
+    with pytest.raises(SimulationUnstable) as exc:
+        runner.run(sim, 1.0, progress_interval_wall_s=1e9)
+    msg = str(exc.value)
+    m = MESSAGE.match(msg)
+    assert m, msg
+    detector, step, t = stability.parse_failure(msg)
+    assert detector in ("density_low", "density_high", "crossed_wall", "non_finite"), msg
+    assert ("allowed 700 to 1300" in msg) or ("by more than" in msg) or ("non-finite" in msg), msg
+    print(f"\nC = 1.0: {msg}")
+
+
+@pytest.mark.usefixtures("single_thread")
+@pytest.mark.parametrize("beta", [1.0, 3.0])
+def test_fast_flow_toward_a_wall_leaks(physics, beta):
+    """The a/dx = 10 column thrown at the back wall at 1.5 m/s (Mach 0.1): it goes through the wall
+    for β = 1 — and, measured, for the default β = 3 too (with k_MK = 1.0: the wall force scale
+    K = k g D is hydrostatic, the impact pressure ρ c0 v is 3-4 times larger).  The wall-crossing
+    detector stops the run within 30 steps and names the particle beyond x = 0."""
+    physics["boundary_spacing_ratio"] = beta
+    sim = stability.build_dambreak(physics, a_over_dx=10, velocity=(-1.5, 0.0))
+    with pytest.raises(SimulationUnstable) as exc:
+        runner.run(sim, 0.03, progress_interval_wall_s=1e9)
+    msg = str(exc.value)
+    m = MESSAGE.match(msg)
+    assert m and "crossed a wall by more than" in m.group(6), msg
+    assert float(m.group(4).split(",")[0]) < 0.0  # beyond the back wall x = 0
+    assert int(m.group(1)) <= 40, msg
+    print(f"\nbeta = {beta}: {msg}")
+
+
+def test_run_one_classifies_a_failing_point(cfg):
+    """The sweep's own path: a failing point becomes an `unstable` row naming the detector and time."""
+    import numba
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        scenes = copy.deepcopy(cfg["stability"]["scenes"])
+        scenes["dambreak"].update(initial_velocity_m_s=-1.5, duration_dimensionless=1.0)  # thrown at the wall
+        spec = {"run_id": "t", "scene": "dambreak", "params": {"boundary_spacing_ratio": 1.0},
+                "sweeps": ["boundary_spacing_ratio"]}
+        row = stability.run_one(spec, cfg["physics"], scenes, 60.0)
+    finally:
+        numba.set_num_threads(old)
+    outcome, reason = stability.classify(row, cfg["stability"]["tolerances"])
+    assert outcome == "unstable" and row["detector"] == "crossed_wall" and float(row["failure_time_s"]) > 0
+    assert reason.startswith("crossed_wall at t = ")
+    assert row["message"].startswith("unstable at step ")
+
+
+# --------------------------------------------------------------------------- the defaults survive
+def test_defaults_run_a_long_flume_case(physics, single_thread):
+    """Defaults, piston flume over the 1:5 beach (the sweep's flume, H/dx = 2): 7 wave periods with
+    the waves shoaling and breaking on the beach, no detector trips, mass exact, volume within 0.5 %."""
+    sim, motion = stability.build_flume(physics, 0.02, wave_height_m=0.04, period_s=1.0, depth_m=0.15,
+                                        flat_length_m=2.5, beach_slope=0.2, settling_duration_s=0.2)
+    m0 = sim.mass.sum()
+    runner.run(sim, 0.0, progress_interval_wall_s=1e9)
+    v0 = float(np.sum(sim.mass / sim.rho))
+    assert runner.run(sim, 7.0, progress_interval_wall_s=1e9)
+    drift = float(np.sum(sim.mass / sim.rho)) / v0 - 1.0
+    d = sim.diagnostics()
+    print(f"\nflume defaults 7 s: {sim.step} steps, {sim.n_fluid} particles, volume drift {drift:+.2e}, "
+          f"max Mach {d['mach']:.3f}, rho {d['density_min_kg_m3']:.1f}-{d['density_max_kg_m3']:.1f}")
+    assert sim.mass.sum() == m0
+    assert abs(drift) < 0.005
+
+
+@pytest.mark.slow
+def test_volume_drift_over_100_wave_periods(physics, single_thread, record_property):
+    """Issue 6: Σ m/ρ over 100 wave periods in 2D stays within 0.5 % with the default Shepard filter
+    (every 20 steps).  The sweep's flume (h = 0.15 m, T = 1 s, H = 0.04 m, dx = 0.02 m, 1:5 beach)
+    for 100 s.  Drift measured from t = 0 (after settling) and printed every 10 periods."""
+    sim, motion = stability.build_flume(physics, 0.02, wave_height_m=0.04, period_s=1.0, depth_m=0.15,
+                                        flat_length_m=2.5, beach_slope=0.2, settling_duration_s=0.2)
+    runner.run(sim, 0.0, progress_interval_wall_s=1e9)
+    v0 = float(np.sum(sim.mass / sim.rho))
+    drifts = []
+    for k in range(1, 11):
+        assert runner.run(sim, 10.0 * k, progress_interval_wall_s=1e9)
+        drifts.append(float(np.sum(sim.mass / sim.rho)) / v0 - 1.0)
+        print(f"\nt = {10 * k} periods: volume drift {drifts[-1]:+.3e}, step {sim.step}")
+    record_property("volume_drift_100_periods", drifts[-1])
+    record_property("volume_drift_max_abs", max(abs(d) for d in drifts))
+    assert max(abs(d) for d in drifts) < 0.005
+
+
+# --------------------------------------------------------------------------- sweep machinery
+def test_plan_has_baselines_one_at_a_time_and_pairs_without_duplicates(cfg):
+    st_cfg, physics = cfg["stability"], cfg["physics"]
+    specs = stability.plan_runs(st_cfg, physics)
+    keys = [(s["scene"], tuple(sorted(s["params"].items()))) for s in specs]
+    assert len(keys) == len(set(keys))
+    assert {s["scene"] for s in specs if not s["params"]} == set(st_cfg["baseline_scenes"])
+    for s in specs:  # params hold only what differs from the defaults
+        for k, v in s["params"].items():
+            if k in stability.PHYSICS_PARAMETERS:
+                assert v != physics[k]
+    for pair in st_cfg["pairs"]:
+        name = stability.pair_name(pair)
+        n = len(st_cfg["sweeps"][pair["x"]]["values"]) * len(st_cfg["sweeps"][pair["y"]]["values"])
+        assert sum(name in s["sweeps"] for s in specs) == n, name
+    ids = [s["run_id"] for s in specs]
+    assert len(ids) == len(set(ids))
+
+
+def _row(scene, **kw):
+    row = {k: "" for k in stability.CSV_FIELDS}
+    row.update({"scene": scene, "_hint": ""} | kw)
+    return row
+
+
+def test_classify(cfg):
+    tol = cfg["stability"]["tolerances"]
+    ok = _row("tank", volume_drift_rel=1e-5, density_deviation_p99=0.004, penetration_max_dx=0.0,
+              pressure_error_rel=0.01, surface_drop_dx=0.1)
+    assert stability.classify(ok, tol) == ("stable_accurate", "")
+    bad = dict(ok, pressure_error_rel=0.03, volume_drift_rel=-0.006)
+    outcome, reason = stability.classify(bad, tol)
+    assert outcome == "stable_inaccurate" and "hydrostatic pressure 0.03 > 0.02" in reason and "volume drift" in reason
+    flume = _row("flume", volume_drift_rel=0.0, density_deviation_p99=0.0, penetration_max_dx=0.0,
+                 wave_height_rel_error=-0.2, celerity_rel_error=0.01)
+    assert stability.classify(flume, tol) == ("stable_inaccurate", "wave height -0.2 > 0.05")
+    unstable = _row("dambreak", detector="crossed_wall", failure_time_s=0.1, _hint="unstable")
+    assert stability.classify(unstable, tol) == ("unstable", "crossed_wall at t = 0.1 s")
+
+
+@pytest.mark.parametrize("message,detector", [
+    ("unstable at step 9, t = 0.00685 s, particle 142 at (0.0476, 0.0095) m moving at (1.0, 2.0) m/s: "
+     "density below its limit: rho = 697.4 kg/m3, allowed 700 to 1300", "density_low"),
+    ("unstable at step 26, t = -0.10430 s, particle 1 at (0.1, -0.01) m moving at (0, -1) m/s: particle went "
+     "through the bed by more than 0.0100 m (3 particle(s) affected)", "through_bed"),
+    ("unstable at step 100, t = 1.00000 s: time step 1e-9 s fell below its floor 0.001 x initial 1e-4 s",
+     "dt_floor"),
+])
+def test_parse_failure(message, detector):
+    name, step, t = stability.parse_failure(message)
+    assert name == detector and step is not None and t is not None
+
+
+SMOKE = {
+    "stability": {
+        "baseline_scenes": ["dambreak", "tank"],
+        "scenes": {"tank": {"particle_spacing_m": 0.05, "width_m": 0.5, "depth_m": 0.2, "duration_s": 0.3,
+                            "settling_duration_s": 0.1},
+                   "flume": {"duration_s": 1.0, "window_start_s": 0.0, "height_over_dx": 1.0, "flat_length_m": 1.0},
+                   # the column thrown at the back wall (leaks: test_fast_flow_toward_a_wall_leaks)
+                   "dambreak": {"initial_velocity_m_s": -1.5, "duration_dimensionless": 1.0}},
+        "sweeps": {"cfl_factor": {"values": [0.3, 1.0], "scenes": ["dambreak"]},
+                   "boundary_spacing_ratio": {"values": [], "scenes": []},
+                   "height_over_dx": {"values": [1.0], "scenes": ["flume"]},
+                   "shepard_interval_steps": {"values": [0, 20], "scenes": ["tank"]},
+                   "artificial_viscosity_alpha": {"values": [], "scenes": []},
+                   "sound_speed_factor": {"values": [3.0, 10.0], "scenes": ["dambreak"]},
+                   "integrator": {"values": ["predictor_corrector", "verlet"], "scenes": ["tank"]}},
+        "pairs": [{"x": "cfl_factor", "y": "sound_speed_factor", "scene": "dambreak"},
+                  {"x": "shepard_interval_steps", "y": "integrator", "scene": "tank"}],
+    }
+}
+
+
+def test_cli_small_sweep_writes_table_and_figures(tmp_path, capsys):
+    """`surfsph stability` on a tiny overlay (9 runs, a few seconds): the CSV has one row per run with
+    every parameter and an outcome, unstable rows name the detector and time, the PNGs exist."""
+    from surfsph.cli import main
+
+    overlay = tmp_path / "smoke.yaml"
+    overlay.write_text(yaml.safe_dump(SMOKE))
+    out = tmp_path / "stab"
+    assert main(["stability", "--config", str(CONFIG), "--config", str(overlay), "--output-dir", str(out),
+                 "--workers", "1"]) == 0
+    capsys.readouterr()
+    cfg = load_config([CONFIG, overlay])
+    for name in stability.output_names(cfg["stability"]):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    with open(out / "stability.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(stability.plan_runs(cfg["stability"], cfg["physics"])) == 9
+    assert set(rows[0]) == set(stability.CSV_FIELDS)
+    for r in rows:
+        assert r["outcome"] in stability.OUTCOMES
+        assert all(r[k] != "" for k in stability.PHYSICS_PARAMETERS)
+        assert float(r["wall_s"]) >= 0
+        if r["outcome"] == "unstable":
+            assert r["detector"] and math.isfinite(float(r["failure_time_s"]))
+            assert r["message"].startswith("unstable at step ")
+        if r["outcome"] == "stable_inaccurate":
+            assert ">" in r["reason"]
+    assert any(r["outcome"] == "unstable" and r["detector"] == "crossed_wall" for r in rows)
+    assert list(out.glob(".*tmp*")) == []  # atomic writes leave no temporary files
+
+
+# --------------------------------------------------------------------------- config warnings
+def test_config_warns_outside_the_measured_envelope():
+    raw = read_yaml(CONFIG)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", EnvelopeWarning)
+        validate_config(raw)  # the shipped defaults lie inside the envelope: no warning
+    bad = copy.deepcopy(raw)
+    bad["physics"]["cfl_factor"] = 0.9
+    bad["cases"]["test1a"]["overrides"] = {"physics": {"boundary_spacing_ratio": 1.0}}
+    with pytest.warns(EnvelopeWarning) as rec:
+        validate_config(bad)
+    text = " | ".join(str(w.message) for w in rec)
+    assert "physics.cfl_factor = 0.9 is outside the measured stability envelope" in text, text
+    assert "case test1a: physics.boundary_spacing_ratio = 1.0" in text, text
+    lo, hi = stability.SAFE_ENVELOPE["cfl_factor"]
+    assert f"{lo:g} to {hi:g}" in text
+
+
+def test_envelope_warnings_never_raise():
+    for junk in ({}, {"physics": None}, {"physics": {"cfl_factor": "x", "integrator": ["a"]}},
+                 {"physics": {}, "cases": {"a": None}}, {"cases": {"a": {"overrides": {"physics": []}}}}):
+        assert isinstance(envelope_warnings(junk), list)
+
+
+def test_safe_envelope_contains_the_defaults(cfg):
+    for key, allowed in stability.SAFE_ENVELOPE.items():
+        v = cfg["physics"][key]
+        assert (v in allowed) if isinstance(allowed, set) else (allowed[0] <= v <= allowed[1]), key
+
+
+def test_stability_section_defaults_are_config_yaml():
+    """The schema's defaults for `stability:` are what config/config.yaml states."""
+    minimal = {"run_cases": ["a"], "cases": {"a": {"crest_depth_m": 0.15, "particle_spacings_m": [0.02]}}}
+    assert validate_config(minimal)["stability"] == read_yaml(CONFIG)["stability"]
