@@ -15,6 +15,10 @@ from pathlib import Path
 from .errors import OutputError
 
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str | None = None):
     """Yield a temporary path next to ``path``; on success rename it onto ``path``.
@@ -31,6 +35,7 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
     try:
         yield tmp
         _fsync_file(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; results get the usual permissions
         os.replace(tmp, final)
         _fsync_dir(final.parent)
     except OSError as exc:
