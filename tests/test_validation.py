@@ -9,9 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from surfsph import piston
-from surfsph.sph import geometry, runner
-from surfsph.sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
+from surfsph.sph import runner
+from surfsph.stability import build_flume
 
 pytestmark = pytest.mark.usefixtures("single_thread")
 
@@ -180,36 +179,6 @@ def test_dambreak_front_martin_moyce_fine(physics, make_dambreak, reference_dir,
 
 
 # --------------------------------------------------------------------------- (c) piston flume
-def build_flume(physics, dx, *, wave_height_m=0.1, period_s=1.5, depth_m=0.5, flat_length_m=12.0,
-                ramp_periods=1.0):
-    """2D piston flume: paddle (moving boundary particles) at mean x = 0, flat bed of depth h, a
-    vertical end wall at ``flat_length_m``: long enough that its reflection does not reach the gauges
-    within the measuring window (group velocity 1.41 m/s at kh = 1.11)."""
-    motion = piston.PistonMotion(wave_height_m, period_s, depth_m, ramp_periods=ramp_periods)
-    s = SolverSettings.from_config(physics, 2, dx, depth_m=depth_m, fall_height_m=depth_m + 0.5 * wave_height_m,
-                                   still_water_level_m=depth_m)
-    x_end = flat_length_m
-    fluid = geometry.fill_fluid(dx, (0.0, x_end), depth_m)
-    rho = hydrostatic_density(fluid[:, 1], depth_m, s)
-    db = dx / s.boundary_spacing_ratio
-    x0 = -motion.max_excursion_m - s.support_radius_m
-    top = depth_m + 0.3
-    n0 = int(math.floor(x0 / db))
-    h2 = s.support_radius_m  # walls overlap by 2h at the corners (floor past the end wall, walls below the floor)
-    xs = np.arange(n0, int(round((x_end + h2) / db)) + 1) * db
-    floor = np.column_stack([xs, np.zeros_like(xs)])
-    end_wall = geometry.vertical_wall_x(x_end, db, (-h2, top))
-    paddle = geometry.vertical_wall_x(0.0, db, (-h2, top))
-    walls = Walls(planes=np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [x_end, 0.0, -1.0, 0.0]]))
-    walls.moving_plane_rows = [1]
-    walls.moving_plane_points = np.zeros((3, 2))
-    sim = Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**2, np.concatenate([floor, end_wall]),
-                     [x0 - 0.1, -0.1], [x_end + 0.1, top + 0.3], moving_boundary_positions=paddle,
-                     moving_boundary_displacement=lambda t: motion.displacement(t, 2), walls=walls,
-                     sample_interval_s=period_s / 20)
-    return sim, motion
-
-
 class _Gauges:
     """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2."""
 
