@@ -18,7 +18,6 @@ Everything geometric comes from the case config through the bathymetry stage's b
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 
 import numpy as np

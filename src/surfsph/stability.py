@@ -36,7 +36,6 @@ import itertools
 import json
 import logging
 import math
-import os
 import re
 import time
 from pathlib import Path
@@ -618,7 +617,8 @@ def run_sweep(config: dict, output_dir, *, workers: int | None = None, only: lis
     jobs = [(s, physics, stab["scenes"], stab["run_wall_limit_s"]) for s in specs]
     rows = []
     t0 = time.perf_counter()
-    os.environ["NUMBA_NUM_THREADS"] = "1"
+    # one Numba thread per worker via numba.set_num_threads in _worker_init; never through
+    # os.environ: numba re-reads NUMBA_NUM_THREADS and refuses a change once its threads run
     if workers == 1:
         _worker_init()
         results = map(_run_spec, jobs)

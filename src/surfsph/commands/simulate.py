@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import sys
 import time
 from pathlib import Path
@@ -46,13 +45,13 @@ def run(args) -> int:
     config, case_cfg, dx = resolve(args)
     if args.threads is not None and args.threads < 1:
         raise ConfigError(f"--threads must be at least 1, got {args.threads}")
-    if args.threads:
-        os.environ["NUMBA_NUM_THREADS"] = str(args.threads)
     run_dir = Path(args.run_dir)
     _setup_logging(run_dir)
     import numba
 
     if args.threads:
+        # set_num_threads only (at most the NUMBA_NUM_THREADS the process started with, which the
+        # rule exports): changing os.environ here would make numba refuse to run in this process
         numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     from ..simulation_run import run_case
 
