@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from surfsph.sph import runner
-from surfsph.stability import build_flume
+from surfsph.stability import _Gauges, build_flume
 
 pytestmark = pytest.mark.usefixtures("single_thread")
 
@@ -179,29 +179,6 @@ def test_dambreak_front_martin_moyce_fine(physics, make_dambreak, reference_dir,
 
 
 # --------------------------------------------------------------------------- (c) piston flume
-class _Gauges:
-    """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2."""
-
-    def __init__(self, xs, dx):
-        self.xs, self.dx = np.asarray(xs), dx
-        self.t, self.eta = [], []
-
-    def sample(self, index, t, pos, vel, rho, p, mass, cell_start):
-        x, z = pos[:, 0], pos[:, 1]
-        row = []
-        for xg in self.xs:
-            m = np.abs(x - xg) < 0.5 * self.dx
-            row.append(z[m].max() + 0.5 * self.dx if m.any() else np.nan)
-        self.t.append(t)
-        self.eta.append(row)
-
-    def flush(self):
-        pass
-
-    def resume(self, index):
-        pass
-
-
 def run_flume(physics, dx, gauges_x, t_window, **kw):
     sim, motion = build_flume(physics, dx, **kw)
     g = _Gauges(gauges_x, dx)

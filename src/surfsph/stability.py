@@ -247,7 +247,8 @@ class _Monitor:
 
 
 class _Gauges:
-    """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2 (as test_validation)."""
+    """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2 (also used by
+    tests/test_validation.py)."""
 
     def __init__(self, xs, dx):
         self.xs, self.dx = np.asarray(xs, dtype=float), dx
