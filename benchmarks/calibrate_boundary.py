@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from surfsph.sph import geometry
-from surfsph.sph.solver import Simulation, SolverSettings, hydrostatic_density
+from surfsph.sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,12 +37,16 @@ def accelerations(physics, dim, dx, depth, k, width):
         fluid = geometry.fill_fluid(dx, (0.0, width), depth)
         bnd = geometry.box_walls_2d(dx / beta, width, depth + 0.2)
         lo, hi = [-0.1, -0.1], [width + 0.1, depth + 0.3]
+        planes = [[0, 0, 0, 1.0], [0, 0, 1.0, 0], [width, 0, -1.0, 0]]
     else:
         fluid = geometry.fill_fluid(dx, (0.0, width), depth, y_range=(0.0, width))
         bnd = geometry.box_walls_3d(dx / beta, width, width, depth + 0.2)
         lo, hi = [-0.1] * 3, [width + 0.1, width + 0.1, depth + 0.3]
+        planes = [[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0], [width, 0, 0, -1.0, 0, 0],
+                  [0, 0, 0, 0, 1.0, 0], [0, width, 0, 0, -1.0, 0]]
     rho = hydrostatic_density(fluid[:, -1], depth, s)
-    sim = Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi)
+    sim = Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi,
+                     walls=Walls(planes=np.array(planes, dtype=float)))
     sim.evaluate(sim.pos, sim.vel, sim.rho)
     return sim.pos.copy(), sim.acc.copy()
 
@@ -80,15 +84,20 @@ def calibrate(physics, dim, dx, depth):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--boundary-force-depth", choices=["local", "uniform"], default=None)
+    ap.add_argument("--boundary-model", choices=["particles", "analytic"], default=None)
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args()
     numba.set_num_threads(args.threads)
     physics = yaml.safe_load(open(ROOT / "config" / "config.yaml"))["physics"]
     if args.boundary_force_depth:
         physics["boundary_force_depth"] = args.boundary_force_depth
+    if args.boundary_model:
+        physics["boundary_model"] = args.boundary_model
     t0 = time.time()
     rows = [calibrate(physics, dim, dx, depth) for dim in (2, 3) for dx in (0.02, 0.04) for depth in (0.32, 0.48)]
-    print(json.dumps({"boundary_force_depth": physics["boundary_force_depth"],
+    print(json.dumps({"boundary_model": physics.get("boundary_model", "particles"),
+                      "wall_stiffening_ratio": physics.get("wall_stiffening_ratio", 0.0),
+                      "boundary_force_depth": physics["boundary_force_depth"],
                       "boundary_spacing_ratio": physics["boundary_spacing_ratio"],
                       "smoothing_length_ratio": physics["smoothing_length_ratio"],
                       "configured_k_2d": physics["boundary_force_coefficient_2d"],

@@ -63,6 +63,7 @@ physics:
     enabled: true                 # [seed] Smagorinsky SPS
     smagorinsky_constant: 0.12    # [methods]
     isotropic_constant: 0.0066    # [methods]
+    coupling: prepass             # [methods] SPS stress from the current state; "lagged": summed in the previous force pass (issue 7 speed option)
   artificial_viscosity_alpha: 0.0 # [methods] off by default
   delta_sph_coefficient: 0.0      # [methods] off by default (0.1 when used)
   boundary_spacing_ratio: 3.0     # [seed] beta = dx / d_b
@@ -70,6 +71,9 @@ physics:
   boundary_force_coefficient_3d: 0.4   # k_MK for 3D: twice the t = 0 balance value 0.19 (0.19 leaks at coarse corners; README)
   boundary_force_depth: local     # [assumed] D = still-water depth of the fluid particle ("uniform": scene depth, the seed's k = gD)
   boundary_depth_floor_ratio: 0.4 # [assumed] with "local", D is at least this fraction of the scene depth (about H)
+  boundary_model: particles       # [seed] MK boundary particles; "analytic": the same force pre-integrated along walls and bed (issue 7 speed option, docs/validation.md)
+  wall_stiffening_ratio: 0.3333   # [assumed] analytic walls: below d_s = this x dx the profile grows as 1/d (3D's plain profile peaks at 0.33 dx)
+  wall_min_distance_ratio: 0.05   # [assumed] analytic walls: the 1/d growth is capped at d = this x dx
   shepard_interval_steps: 20      # [seed]; 0 switches the filter off
   integrator: predictor_corrector # [methods]; or "verlet" (one force evaluation per step)
   cfl_factor: 0.3                 # [methods]

@@ -84,7 +84,8 @@ def test_partial_section_gets_remaining_defaults():
                            "physics": {"cfl_factor": 0.2, "sps": {"enabled": False}}})
     assert cfg["physics"]["cfl_factor"] == 0.2
     assert cfg["physics"]["tait_exponent"] == 7.0
-    assert cfg["physics"]["sps"] == {"enabled": False, "smagorinsky_constant": 0.12, "isotropic_constant": 0.0066}
+    assert cfg["physics"]["sps"] == {"enabled": False, "smagorinsky_constant": 0.12, "isotropic_constant": 0.0066,
+                                     "coupling": "prepass"}
 
 
 def test_every_schema_leaf_has_description_type_default():

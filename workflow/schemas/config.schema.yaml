@@ -261,6 +261,15 @@ properties:
             default: 0.0066
             minimum: 0.0
             maximum: 1.0
+          coupling:
+            description: >-
+              When the SPS stress is computed: "prepass" = from the current state in its own
+              neighbour pass before the forces (the reference); "lagged" = summed during the
+              previous force evaluation's pass and used in the next (one neighbour pass fewer,
+              the stress lags half a time step with the predictor-corrector) [assumed].
+            type: string
+            enum: [prepass, lagged]
+            default: prepass
       artificial_viscosity_alpha:
         description: Monaghan artificial viscosity alpha (dimensionless); 0 switches it off [methods].
         type: number
@@ -312,6 +321,31 @@ properties:
         type: number
         default: 0.4
         minimum: 0.0
+        maximum: 1.0
+      boundary_model:
+        description: >-
+          How walls push: "particles" = Monaghan-Kajtar boundary particles at dx/beta (the seed;
+          the reference); "analytic" = the same force pre-integrated along each wall plane and the
+          bed height field, as a function of the distance to the surface (no boundary particles).
+        type: string
+        enum: [particles, analytic]
+        default: particles
+      wall_stiffening_ratio:
+        description: >-
+          Analytic walls only: below this distance from the wall (in particle spacings) the
+          pre-integrated profile G(d) is continued as G(d_s) d_s / d, so that the force keeps
+          growing towards the wall; 0 keeps the plain pre-integrated profile (dimensionless) [assumed].
+        type: number
+        default: 0.3333
+        minimum: 0.0
+        maximum: 1.0
+      wall_min_distance_ratio:
+        description: >-
+          Analytic walls only: the stiffened profile is capped at its value at this distance
+          (in particle spacings) (dimensionless) [assumed].
+        type: number
+        default: 0.05
+        exclusiveMinimum: 0.0
         maximum: 1.0
       shepard_interval_steps:
         description: Shepard density filter every this many steps; 0 switches it off [seed] 20.

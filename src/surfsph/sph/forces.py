@@ -103,6 +103,108 @@ def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, s
         eddy_viscosity[a] = nu_t
 
 
+# columns of the packed per-particle record (see pack_state)
+R_X, R_Y, R_Z, R_U, R_V, R_W, R_M, R_RHO, R_P, R_C = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
+R_TAU = 10          # τ/ρ² xx xy xz yy yz zz in columns 10..15
+RECORD_WIDTH = 16   # 16 doubles = two 64-byte cache lines per particle
+
+
+@njit(cache=True, parallel=True)
+def pack_state(positions, velocities, densities, masses, stress_over_rho2, reference_density,
+               reference_sound_speed, stiffness_b, gamma, use_sps, record, pressure):
+    """Everything a neighbour reads of particle b, in one row: x y z u v w m ρ P/ρ² c τ/ρ²(6).
+
+    P = B[(ρ/ρ0)^γ − 1] and c = c0 (ρ/ρ0)^((γ−1)/2) (methods.md §2) are evaluated once per particle
+    here instead of once per pair, and the gather in :func:`interactions` touches one contiguous
+    128-byte row per neighbour instead of six arrays.  2D positions (x, z) go to columns x, z (y = 0).
+    Also writes ``pressure``.
+    """
+    n, dim = positions.shape
+    half_gm1 = 0.5 * (gamma - 1.0)
+    for a in prange(n):
+        xa, ya, za = _components(positions, a, dim)
+        ua, va, wa = _components(velocities, a, dim)
+        rho = densities[a]
+        ratio = rho / reference_density
+        p = stiffness_b * (ratio ** gamma - 1.0)
+        pressure[a] = p
+        record[a, R_X] = xa
+        record[a, R_Y] = ya
+        record[a, R_Z] = za
+        record[a, R_U] = ua
+        record[a, R_V] = va
+        record[a, R_W] = wa
+        record[a, R_M] = masses[a]
+        record[a, R_RHO] = rho
+        record[a, R_P] = p / (rho * rho)
+        record[a, R_C] = reference_sound_speed * ratio ** half_gm1
+        for k in range(6):
+            record[a, R_TAU + k] = stress_over_rho2[a, k] if use_sps else 0.0
+
+
+def wall_force_profile(dim: int, smoothing_length_m: float, boundary_spacing_m: float,
+                       stiffening_distance_m: float, min_distance_m: float, n_samples: int = 4096):
+    """Pre-integrated Monaghan–Kajtar wall: G(d) = Σ_k (d/r_k²) Φ(r_k/h) per unit K/β, averaged along the wall.
+
+    A plane lattice of boundary particles at spacing d_b replaced by its mean along the wall (the
+    lateral average of a lattice sum is the integral divided by the cell area; Monaghan & Kajtar
+    2009 built the force so that this sum is normal to the wall):
+
+      3D: G(d) = (2π/d_b²) d ∫_d^{2h} Φ(r/h)/r dr          (r² = d² + ρ², polar coordinates in the wall)
+      2D: G(d) = (2/d_b) ∫_0^{arccos(d/2h)} Φ(d/(h cos θ)) dθ   (s = d tan θ along the wall line)
+
+    In 3D G vanishes at the wall (G ~ d ln(1/d)) and peaks at d ≈ 0.33 dx only 1.1 × above its value
+    at the rest distance dx/2, so the particle form can hold little more than the load it is balanced
+    for.  Below ``stiffening_distance_m`` (d_s > 0) the profile is continued as G(d_s) d_s/max(d, d_min),
+    growing like the field of the particle right under a fluid particle; d_s = 0 keeps the plain average.
+    Returns (table of G at d = i·Δ for i = 0..n_samples, Δ) in 1/m.
+    """
+    h = smoothing_length_m
+    db = boundary_spacing_m
+    support = 2.0 * h
+    step = support / n_samples
+    d = np.arange(n_samples + 1) * step
+    nodes, weights = np.polynomial.legendre.leggauss(64)
+
+    def phi(q):
+        a = np.clip(1.0 - 0.5 * q, 0.0, None)
+        return a**4 * (1.0 + 2.0 * q)
+
+    g = np.zeros_like(d)
+    inner = (d > 0.0) & (d < support)
+    di = d[inner]
+    if dim == 3:
+        # ∫_d^{2h} Φ(r/h)/r dr = ∫ Φ(e^u/h) du over u ∈ [ln d, ln 2h]
+        lo, hi = np.log(di), math.log(support)
+        u = 0.5 * (hi - lo)[:, None] * nodes[None, :] + 0.5 * (hi + lo)[:, None]
+        integral = 0.5 * (hi - lo) * (phi(np.exp(u) / h) @ weights)
+        g[inner] = 2.0 * math.pi / db**2 * di * integral
+    else:
+        top = np.arccos(di / support)
+        theta = 0.5 * top[:, None] * (nodes[None, :] + 1.0)
+        integral = 0.5 * top * (phi(di[:, None] / (h * np.cos(theta))) @ weights)
+        g[inner] = 2.0 / db * integral
+        g[d == 0.0] = math.pi / db  # limit d → 0: (2/d_b)(π/2)Φ(0)
+    if stiffening_distance_m > 0.0:
+        g_s = float(np.interp(stiffening_distance_m, d, g))
+        near = d < stiffening_distance_m
+        g[near] = np.maximum(g[near], g_s * stiffening_distance_m / np.maximum(d[near], min_distance_m))
+    return np.ascontiguousarray(g), float(step)
+
+
+@njit(cache=True, inline="always")
+def _wall_profile(distance, table, step):
+    """Linear interpolation of :func:`wall_force_profile`'s table; d < 0 (behind the wall) uses G(0)."""
+    if distance <= 0.0:
+        return table[0]
+    f = distance / step
+    i = int(f)
+    if i >= table.size - 1:
+        return 0.0
+    t = f - i
+    return table[i] * (1.0 - t) + table[i + 1] * t
+
+
 @njit(cache=True, inline="always")
 def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
     """Monaghan & Kajtar (2009) repulsive force per unit mass on fluid a from boundary particle k.
@@ -121,112 +223,198 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
     return s * rx, s * ry, s * rz
 
 
-@njit(cache=True, parallel=True)
-def interactions(positions, velocities, densities, masses, pressures, stress_over_rho2,
-                 nbr_start, nbr_index,
+@njit(cache=True, inline="always")
+def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                    wall_table, wall_step, support, coefficient):
+    """Σ over walls of (K/β) G(d) n: planes (point, unit normal into the fluid) and the bed height field.
+
+    For the bed z_b(x, y) (bilinear on its grid) the normal is n = (−∂_x z_b, −∂_y z_b, 1)/L and the
+    distance d = (z − z_b)/L with L = (1 + |∇z_b|²)^½ (exact for a planar facet).
+    """
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    for p in range(planes.shape[0]):
+        if dim == 3:
+            d = ((xa - planes[p, 0]) * planes[p, 3] + (ya - planes[p, 1]) * planes[p, 4]
+                 + (za - planes[p, 2]) * planes[p, 5])
+        else:
+            d = (xa - planes[p, 0]) * planes[p, 2] + (za - planes[p, 1]) * planes[p, 3]
+        if d >= support:
+            continue
+        s = coefficient * _wall_profile(d, wall_table, wall_step)
+        if dim == 3:
+            fx += s * planes[p, 3]
+            fy += s * planes[p, 4]
+            fz += s * planes[p, 5]
+        else:
+            fx += s * planes[p, 2]
+            fz += s * planes[p, 3]
+    nx, ny = bed_heights.shape
+    if nx > 1:
+        gx = (xa - bed_origin_x) / bed_spacing
+        ix = min(max(int(math.floor(gx)), 0), nx - 2)
+        tx = min(max(gx - ix, 0.0), 1.0)
+        if ny > 1:
+            gy = (ya - bed_origin_y) / bed_spacing
+            iy = min(max(int(math.floor(gy)), 0), ny - 2)
+            ty = min(max(gy - iy, 0.0), 1.0)
+            z00 = bed_heights[ix, iy]
+            z10 = bed_heights[ix + 1, iy]
+            z01 = bed_heights[ix, iy + 1]
+            z11 = bed_heights[ix + 1, iy + 1]
+            zb = (z00 * (1.0 - tx) + z10 * tx) * (1.0 - ty) + (z01 * (1.0 - tx) + z11 * tx) * ty
+            sx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) / bed_spacing
+            sy = ((z01 - z00) * (1.0 - tx) + (z11 - z10) * tx) / bed_spacing
+        else:
+            zb = bed_heights[ix, 0] * (1.0 - tx) + bed_heights[ix + 1, 0] * tx
+            sx = (bed_heights[ix + 1, 0] - bed_heights[ix, 0]) / bed_spacing
+            sy = 0.0
+        inv_len = 1.0 / math.sqrt(1.0 + sx * sx + sy * sy)
+        d = (za - zb) * inv_len
+        if d < support:
+            s = coefficient * _wall_profile(d, wall_table, wall_step) * inv_len
+            fx -= s * sx
+            fy -= s * sy
+            fz += s
+    return fx, fy, fz
+
+
+@njit(cache=True, parallel=True, fastmath={"contract", "arcp", "nsz", "reassoc"})
+def interactions(record, dim, nbr_start, nbr_index,
                  fixed_boundary_positions, fixed_start, fixed_index,
                  moving_boundary_positions, moving_start, moving_index,
+                 planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
                  smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
-                 stiffness_b, laminar_viscosity, use_sps, artificial_viscosity_alpha,
+                 stiffness_b, laminar_viscosity, use_sps, sps_lagged, smagorinsky_constant,
+                 isotropic_constant, filter_width, artificial_viscosity_alpha,
                  delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
                  still_water_level, boundary_depth_floor,
-                 acceleration, density_rate, max_mu):
-    """Momentum and continuity for every fluid particle (methods.md §3-4).
+                 acceleration, density_rate, max_mu, stress_over_rho2_out, eddy_viscosity_out):
+    """Momentum and continuity for every fluid particle (methods.md §3-4), one pass over a's list.
 
     dρ_a/dt = Σ_b m_b v_ab·∇_a W_ab  [+ δ-SPH: 2δ h c0 Σ_b V_b (ρ_b − ρ_a − ρ^H_ab)(r_ba·∇_a W_ab)/(r² + η²)]
     dv_a/dt = −Σ_b m_b (P_a/ρ_a² + P_b/ρ_b²) ∇_a W_ab
               + Σ_b m_b 4ν0 (r_ab·∇_a W_ab) v_ab / ((ρ_a + ρ_b)(r² + η²))
               + Σ_b m_b (τ_a/ρ_a² + τ_b/ρ_b²)·∇_a W_ab   [+ Monaghan Π_ab when α > 0]
-              + Σ_k f_ak + g,     η² = 0.01 h².
-    Boundary force scale K/β = boundary_scale · D with boundary_scale = k_MK g/β and D the scene's
-    depth (``boundary_uniform_depth`` > 0: the seed's k = gD) or, when it is 0, the fluid particle's
-    own still-water depth max(SWL − z_a, floor): one K for all of a's boundary neighbours, so each
-    wall pushes normal to itself while balancing the hydrostatic deficit at every depth.
+              + Σ_k f_ak + Σ_walls (K/β) G(d) n + g,     η² = 0.01 h².
+    ``record`` is :func:`pack_state`'s table.  Boundary force scale K/β = boundary_scale · D with
+    boundary_scale = k_MK g/β and D the scene's depth (``boundary_uniform_depth`` > 0: the seed's
+    k = gD) or, when it is 0, the fluid particle's own still-water depth max(SWL − z_a, floor).
+    Walls act either as particles (the fixed and moving lists) or analytically (``planes`` and the
+    bed height field with the pre-integrated profile ``wall_table``; empty arrays switch them off).
     ρ^H_ab = ρ0[(1 + ρ0 g z_ab / B)^(1/γ) − 1] (Fourtakas et al. 2019 hydrostatic correction).
+    With ``sps_lagged`` the same pass also sums the velocity gradient
+    (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j and writes the SPS stress τ/ρ² and ν_t of
+    this state (formula of :func:`sps_stress`) for the *next* evaluation (one neighbour pass fewer).
     Also returns, per particle, max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) for the time step.
     """
-    n, dim = positions.shape
+    n = record.shape[0]
     h = smoothing_length
     support2 = 4.0 * h * h
     eta2 = 0.01 * h * h
     delta_factor = 2.0 * delta_sph_coefficient * h * reference_sound_speed
     inv_gamma = 1.0 / gamma
-    half_gm1 = 0.5 * (gamma - 1.0)
+    grad_scale = -5.0 * normalisation / (h * h)
+    inv_h = 1.0 / h
+    cs_delta2 = (smagorinsky_constant * filter_width) ** 2
+    ci_delta2 = isotropic_constant * filter_width * filter_width
+    visc4 = 4.0 * laminar_viscosity
+    use_av = artificial_viscosity_alpha > 0.0
+    use_delta = delta_factor > 0.0
+    gather_grad = use_sps and sps_lagged
     for a in prange(n):
-        xa, ya, za = _components(positions, a, dim)
-        ua, va, wa = _components(velocities, a, dim)
-        rho_a = densities[a]
-        pa_term = pressures[a] / (rho_a * rho_a)
-        c_a = reference_sound_speed * (rho_a / reference_density) ** half_gm1
-        txx = stress_over_rho2[a, XX]
-        txy = stress_over_rho2[a, XY]
-        txz = stress_over_rho2[a, XZ]
-        tyy = stress_over_rho2[a, YY]
-        tyz = stress_over_rho2[a, YZ]
-        tzz = stress_over_rho2[a, ZZ]
+        xa = record[a, R_X]
+        ya = record[a, R_Y]
+        za = record[a, R_Z]
+        ua = record[a, R_U]
+        va = record[a, R_V]
+        wa = record[a, R_W]
+        rho_a = record[a, R_RHO]
+        pa_term = record[a, R_P]
+        c_a = record[a, R_C]
+        txx = record[a, R_TAU + XX]
+        txy = record[a, R_TAU + XY]
+        txz = record[a, R_TAU + XZ]
+        tyy = record[a, R_TAU + YY]
+        tyz = record[a, R_TAU + YZ]
+        tzz = record[a, R_TAU + ZZ]
         ax = 0.0
         ay = 0.0
         az = 0.0
         drho = 0.0
         mu_max = 0.0
+        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
         if boundary_uniform_depth > 0.0:
             k_over_beta = boundary_scale * boundary_uniform_depth
         else:
             k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
         for k in range(nbr_start[a], nbr_start[a + 1]):
             b = nbr_index[k]
-            xb, yb, zb = _components(positions, b, dim)
-            rx = xa - xb
-            ry = ya - yb
-            rz = za - zb
+            rx = xa - record[b, R_X]
+            ry = ya - record[b, R_Y]
+            rz = za - record[b, R_Z]
             r2 = rx * rx + ry * ry + rz * rz
             if r2 >= support2:
                 continue
-            f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
+            q = math.sqrt(r2) * inv_h
+            t = 1.0 - 0.5 * q
+            f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
             gx = f * rx
             gy = f * ry
             gz = f * rz
-            ub, vb, wb = _components(velocities, b, dim)
-            vx = ua - ub
-            vy = va - vb
-            vz = wa - wb
-            m_b = masses[b]
-            rho_b = densities[b]
+            vx = ua - record[b, R_U]
+            vy = va - record[b, R_V]
+            vz = wa - record[b, R_W]
+            m_b = record[b, R_M]
+            rho_b = record[b, R_RHO]
             v_dot_grad = vx * gx + vy * gy + vz * gz
             drho += m_b * v_dot_grad
-            # pressure
-            p_term = pa_term + pressures[b] / (rho_b * rho_b)
-            # laminar viscosity (Morris et al. 1997 / Lo & Shao 2002 form)
+            inv_r2e = 1.0 / (r2 + eta2)
+            inv_rho_sum = 1.0 / (rho_a + rho_b)
+            p_term = pa_term + record[b, R_P]
             r_dot_grad = rx * gx + ry * gy + rz * gz
-            visc = m_b * 4.0 * laminar_viscosity * r_dot_grad / ((rho_a + rho_b) * (r2 + eta2))
-            ax += -m_b * p_term * gx + visc * vx
-            ay += -m_b * p_term * gy + visc * vy
-            az += -m_b * p_term * gz + visc * vz
+            visc = m_b * visc4 * r_dot_grad * inv_rho_sum * inv_r2e
             v_dot_r = vx * rx + vy * ry + vz * rz
-            mu = h * v_dot_r / (r2 + eta2)
+            mu = h * v_dot_r * inv_r2e
             if abs(mu) > mu_max:
                 mu_max = abs(mu)
-            if artificial_viscosity_alpha > 0.0 and v_dot_r < 0.0:
-                c_b = reference_sound_speed * (rho_b / reference_density) ** half_gm1
-                pi_ab = -artificial_viscosity_alpha * 0.5 * (c_a + c_b) * mu / (0.5 * (rho_a + rho_b))
-                ax -= m_b * pi_ab * gx
-                ay -= m_b * pi_ab * gy
-                az -= m_b * pi_ab * gz
+            scal = -m_b * p_term
+            if use_av and v_dot_r < 0.0:
+                pi_ab = -artificial_viscosity_alpha * (c_a + record[b, R_C]) * mu * inv_rho_sum
+                scal -= m_b * pi_ab
+            ax += scal * gx + visc * vx
+            ay += scal * gy + visc * vy
+            az += scal * gz + visc * vz
             if use_sps:
-                sxx = txx + stress_over_rho2[b, XX]
-                sxy = txy + stress_over_rho2[b, XY]
-                sxz = txz + stress_over_rho2[b, XZ]
-                syy = tyy + stress_over_rho2[b, YY]
-                syz = tyz + stress_over_rho2[b, YZ]
-                szz = tzz + stress_over_rho2[b, ZZ]
+                sxx = txx + record[b, R_TAU + XX]
+                sxy = txy + record[b, R_TAU + XY]
+                sxz = txz + record[b, R_TAU + XZ]
+                syy = tyy + record[b, R_TAU + YY]
+                syz = tyz + record[b, R_TAU + YZ]
+                szz = tzz + record[b, R_TAU + ZZ]
                 ax += m_b * (sxx * gx + sxy * gy + sxz * gz)
                 ay += m_b * (sxy * gx + syy * gy + syz * gz)
                 az += m_b * (sxz * gx + syz * gy + szz * gz)
-            if delta_factor > 0.0:
+                if gather_grad:
+                    vol = m_b / rho_b
+                    du = -vx * vol
+                    dv = -vy * vol
+                    dw = -vz * vol
+                    gxx += du * gx
+                    gxy += du * gy
+                    gxz += du * gz
+                    gyx += dv * gx
+                    gyy += dv * gy
+                    gyz += dv * gz
+                    gzx += dw * gx
+                    gzy += dw * gy
+                    gzz += dw * gz
+            if use_delta:
                 rho_h = reference_density * ((1.0 + reference_density * gravity * rz / stiffness_b)
                                              ** inv_gamma - 1.0)
                 # r_ba·∇_a W_ab = −r_dot_grad
-                drho += delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * (-r_dot_grad) / (r2 + eta2)
+                drho -= delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * r_dot_grad * inv_r2e
         for k in range(fixed_start[a], fixed_start[a + 1]):
             fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
                                          support2, k_over_beta)
@@ -239,6 +427,12 @@ def interactions(positions, velocities, densities, masses, pressures, stress_ove
             ax += fx
             ay += fy
             az += fz
+        if wall_table.size > 1:
+            fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_origin_y,
+                                         bed_spacing, wall_table, wall_step, 2.0 * h, k_over_beta)
+            ax += fx
+            ay += fy
+            az += fz
         az -= gravity
         acceleration[a, 0] = ax
         if dim == 3:
@@ -246,6 +440,27 @@ def interactions(positions, velocities, densities, masses, pressures, stress_ove
         acceleration[a, dim - 1] = az
         density_rate[a] = drho
         max_mu[a] = mu_max
+        if gather_grad:
+            # rows (x, y, z): in 2D y ≡ 0, so the y row and column vanish as in sps_stress
+            sxx = gxx
+            syy = gyy
+            szz = gzz
+            sxy = 0.5 * (gxy + gyx)
+            sxz = 0.5 * (gxz + gzx)
+            syz = 0.5 * (gyz + gzy)
+            s2 = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
+            smag = math.sqrt(2.0 * s2)
+            nu_t = cs_delta2 * smag
+            trace = sxx + syy + szz
+            iso = (2.0 / 3.0) * nu_t * trace + (2.0 / 3.0) * ci_delta2 * smag * smag
+            inv_rho = 1.0 / rho_a
+            stress_over_rho2_out[a, XX] = (2.0 * nu_t * sxx - iso) * inv_rho
+            stress_over_rho2_out[a, YY] = (2.0 * nu_t * syy - iso) * inv_rho if dim == 3 else 0.0
+            stress_over_rho2_out[a, ZZ] = (2.0 * nu_t * szz - iso) * inv_rho
+            stress_over_rho2_out[a, XY] = 2.0 * nu_t * sxy * inv_rho
+            stress_over_rho2_out[a, XZ] = 2.0 * nu_t * sxz * inv_rho
+            stress_over_rho2_out[a, YZ] = 2.0 * nu_t * syz * inv_rho
+            eddy_viscosity_out[a] = nu_t
 
 
 @njit(cache=True, parallel=True)

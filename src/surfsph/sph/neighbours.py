@@ -11,10 +11,12 @@ Lists are built in two parallel passes (count, then fill) into ``start`` (n + 1,
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
-from .cells import cell_coordinates, linear_cell_index
+from .cells import linear_cell_index
 
 
 @njit(cache=True, inline="always")
@@ -29,53 +31,102 @@ def _distance2(pa, pb, dim):
 
 
 @njit(cache=True)
-def _scan_cells(i, point, others, other_cell_start, origin, cell_size, shape, radius2, exclude_self,
-                out, write_from):
-    """Count (out is None-like: write_from < 0) or write the neighbours of ``point`` among ``others``."""
+def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, radius2, exclude_self,
+                out, row, capacity):
+    """Write the neighbours of ``points[i]`` among ``others`` into ``out[row, :capacity]``; return the count.
+
+    The count is exact even when it exceeds ``capacity`` (the caller then retries with a larger one).
+    Cells (ix, iy, z_lo..z_hi) are contiguous in linear order, so the 3^d-cell scan is 3^(d-1) runs.
+    """
     dim = others.shape[1]
-    cx, cy, cz = cell_coordinates(point, origin, cell_size, shape, dim)
+    px = points[i, 0]
+    pz = points[i, dim - 1]
+    py = points[i, 1] if dim == 3 else 0.0
+    cx = min(max(int(math.floor((px - origin[0]) / cell_size)), 0), shape[0] - 1)
+    cy = min(max(int(math.floor((py - origin[1]) / cell_size)), 0), shape[1] - 1) if dim == 3 else 0
+    cz = min(max(int(math.floor((pz - origin[dim - 1]) / cell_size)), 0), shape[2] - 1)
     count = 0
     y_lo = max(cy - 1, 0)
     y_hi = min(cy + 1, shape[1] - 1)
+    z_lo = max(cz - 1, 0)
+    z_hi = min(cz + 1, shape[2] - 1)
     for ix in range(max(cx - 1, 0), min(cx + 1, shape[0] - 1) + 1):
         for iy in range(y_lo, y_hi + 1):
             base = linear_cell_index(ix, iy, 0, shape)
-            z_lo = max(cz - 1, 0)
-            z_hi = min(cz + 1, shape[2] - 1)
-            # cells (ix, iy, z_lo..z_hi) are contiguous in linear order
             j_begin = other_cell_start[base + z_lo]
             j_end = other_cell_start[base + z_hi + 1]
             for j in range(j_begin, j_end):
-                if exclude_self and j == i:
-                    continue
-                if _distance2(point, others[j], dim) < radius2:
-                    if write_from >= 0:
-                        out[write_from + count] = j
+                dx = px - others[j, 0]
+                dz = pz - others[j, dim - 1]
+                d2 = dx * dx + dz * dz
+                if dim == 3:
+                    dy = py - others[j, 1]
+                    d2 += dy * dy
+                if d2 < radius2 and not (exclude_self and j == i):
+                    if count < capacity:
+                        out[row, count] = j
                     count += 1
     return count
 
 
 @njit(cache=True, parallel=True)
-def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set):
+def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, same_set,
+                buffer, counts):
+    capacity = buffer.shape[1]
+    for row in prange(last - first):
+        counts[row] = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size, shape,
+                                  radius2, same_set, buffer, row, capacity)
+
+
+@njit(cache=True)
+def _compact(buffer, counts, out, offset):
+    k = offset
+    for row in range(counts.size):
+        for c in range(counts[row]):
+            out[k] = buffer[row, c]
+            k += 1
+    return k
+
+
+_CHUNK = 65536
+
+
+def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None):
     """Neighbours of each of ``points`` among ``others`` (binned by ``other_cell_start``) within ``radius``.
 
-    ``same_set``: points and others are the same array (self excluded).  Returns (start, index).
+    ``same_set``: points and others are the same array (self excluded).  Returns (start, index):
+    start (n + 1,) int64, index (start[n],) int32.  One scan of the cells per point: points are
+    taken in chunks of 65 536, each chunk's lists written to a fixed-width buffer in parallel and
+    then compacted in order (a chunk whose largest list overflows the buffer is redone wider).
     """
     n = points.shape[0]
+    dim = others.shape[1]
     radius2 = radius * radius
-    counts = np.empty(n, dtype=np.int64)
-    dummy = np.empty(0, dtype=np.int32)
-    for i in prange(n):
-        counts[i] = _scan_cells(i, points[i], others, other_cell_start, origin, cell_size, shape,
-                                radius2, same_set, dummy, -1)
-    start = np.empty(n + 1, dtype=np.int64)
-    start[0] = 0
-    for i in range(n):
-        start[i + 1] = start[i] + counts[i]
-    index = np.empty(start[n], dtype=np.int32)
-    for i in prange(n):
-        _scan_cells(i, points[i], others, other_cell_start, origin, cell_size, shape, radius2,
-                    same_set, index, start[i])
+    if capacity is None:
+        capacity = 64 if dim == 2 else 192  # ≈ 2 × a lattice's count at radius 2.86 dx; widened if needed
+    start = np.zeros(n + 1, dtype=np.int64)
+    pieces = []
+    total = 0
+    chunk = min(_CHUNK, max(n, 1))
+    buffer = np.empty((chunk, capacity), dtype=np.int32)
+    counts = np.empty(chunk, dtype=np.int64)
+    for first in range(0, n, chunk):
+        last = min(first + chunk, n)
+        m = last - first
+        _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
+                    same_set, buffer, counts)
+        widest = int(counts[:m].max()) if m else 0
+        if widest > buffer.shape[1]:
+            buffer = np.empty((chunk, widest + 16), dtype=np.int32)
+            _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
+                        same_set, buffer, counts)
+        piece = np.empty(int(counts[:m].sum()), dtype=np.int32)
+        _compact(buffer, counts[:m], piece, 0)
+        pieces.append(piece)
+        np.cumsum(counts[:m], out=start[first + 1:last + 1])
+        start[first + 1:last + 1] += total
+        total += piece.size
+    index = np.concatenate(pieces) if pieces else np.zeros(0, dtype=np.int32)
     return start, index
 
 

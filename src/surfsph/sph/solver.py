@@ -57,6 +57,10 @@ class SolverSettings:
     verlet_correction_interval_steps: int = 40
     boundary_force_depth: str = "local"
     boundary_depth_floor_m: float = 0.0
+    boundary_model: str = "particles"
+    wall_stiffening_ratio: float = 0.3333
+    wall_min_distance_ratio: float = 0.05
+    sps_coupling: str = "prepass"
 
     @classmethod
     def from_config(cls, physics: dict, dim: int, particle_spacing_m: float, depth_m: float,
@@ -85,6 +89,10 @@ class SolverSettings:
             boundary_depth_m=depth_m, still_water_level_m=still_water_level_m,
             boundary_force_depth=physics.get("boundary_force_depth", "local"),
             boundary_depth_floor_m=physics.get("boundary_depth_floor_ratio", 0.2) * depth_m,
+            boundary_model=physics.get("boundary_model", "particles"),
+            wall_stiffening_ratio=physics.get("wall_stiffening_ratio", 0.3333),
+            wall_min_distance_ratio=physics.get("wall_min_distance_ratio", 0.05),
+            sps_coupling=physics.get("sps", {}).get("coupling", "prepass"),
             shepard_interval_steps=int(physics["shepard_interval_steps"]),
             integrator=physics["integrator"], cfl_factor=physics["cfl_factor"],
             neighbour_rebuild_interval_steps=int(physics["neighbour_rebuild_interval_steps"]),
@@ -160,6 +168,17 @@ class Simulation:
         self.box_lower = np.asarray(domain_lower, dtype=np.float64)
         self.box_upper = np.asarray(domain_upper, dtype=np.float64)
         self.walls = walls or Walls(planes=np.zeros((0, 2 * d)))
+        self.analytic_walls = s.boundary_model == "analytic"
+        if self.analytic_walls:
+            # the walls act through their pre-integrated profile (forces.wall_force_profile); boundary
+            # particles, if a scene passed any, are not needed
+            fixed_boundary_positions = np.zeros((0, d))
+            moving_boundary_positions = None
+            self.wall_table, self.wall_step = forces.wall_force_profile(
+                d, s.smoothing_length_m, s.particle_spacing_m / s.boundary_spacing_ratio,
+                s.wall_stiffening_ratio * s.particle_spacing_m, s.wall_min_distance_ratio * s.particle_spacing_m)
+        else:
+            self.wall_table, self.wall_step = np.zeros(1), 1.0
         # fixed boundary: sorted once, static cell structure
         fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
         order, self.fixed_cell_start = sort_points(fb, self.grid)
@@ -188,6 +207,9 @@ class Simulation:
         self.max_mu = np.zeros(n)
         self.tau = np.zeros((n, 6))
         self.nu_t = np.zeros(n)
+        self.record = np.zeros((n, forces.RECORD_WIDTH))
+        self._no_planes = np.zeros((0, 2 * d))
+        self._no_bed = np.zeros((1, 1))
         self._pos_half = np.empty((n, d))
         self._vel_half = np.empty((n, d))
         self._rho_half = np.empty(n)
@@ -195,6 +217,8 @@ class Simulation:
         self._last_dt = None
         self._update_moving(self.time_s)
         self.rebuild()
+        if s.sps_enabled and s.sps_coupling == "lagged":
+            self._sps_prepass(self.pos, self.vel, self.rho)  # τ of the initial state for the first step
 
     # ------------------------------------------------------------------ neighbours
     @property
@@ -202,10 +226,10 @@ class Simulation:
         return self.pos.shape[0]
 
     def _update_moving(self, t: float) -> None:
+        disp = np.asarray(self.moving_displacement_fn(t), dtype=np.float64)
+        self._moving_disp = disp
         if self.moving_base.shape[0]:
-            disp = np.asarray(self.moving_displacement_fn(t), dtype=np.float64)
             np.add(self.moving_base, disp, out=self.moving_pos)
-            self._moving_disp = disp
 
     def rebuild(self) -> None:
         """Sort fluid by cell, reorder every per-particle array, rebuild the Verlet lists (§8)."""
@@ -252,25 +276,44 @@ class Simulation:
         return 2.0 * float(np.linalg.norm(np.asarray(b) - np.asarray(a))) / max(dt, 1e-300)
 
     # ------------------------------------------------------------------ physics
+    def _sps_prepass(self, pos, vel, rho) -> None:
+        s = self.settings
+        h = s.smoothing_length_m
+        forces.sps_stress(pos, vel, rho, self.mass, self.ff_start, self.ff_index, h,
+                          kernels.wendland_normalisation(h, s.dim), s.smagorinsky_constant,
+                          s.isotropic_constant, s.particle_spacing_m, self.tau, self.nu_t)
+
     def evaluate(self, pos, vel, rho) -> None:
-        """Pressure, SPS stress and interactions for the state (pos, vel, rho) → self.acc, self.drho."""
+        """Pressure, SPS stress and interactions for the state (pos, vel, rho) → self.acc, self.drho.
+
+        ``sps.coupling``: "prepass" computes τ from this state in its own neighbour pass first (the
+        reference); "lagged" uses τ summed during the previous evaluation's force pass.
+        """
         s = self.settings
         h = s.smoothing_length_m
         alpha = kernels.wendland_normalisation(h, s.dim)
-        forces.equation_of_state(rho, s.reference_density_kg_m3, s.tait_stiffness_pa, s.tait_exponent,
-                                 self.pressure)
-        if s.sps_enabled:
-            forces.sps_stress(pos, vel, rho, self.mass, self.ff_start, self.ff_index, h, alpha,
-                              s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m,
-                              self.tau, self.nu_t)
-        forces.interactions(pos, vel, rho, self.mass, self.pressure, self.tau, self.ff_start, self.ff_index,
+        lagged = s.sps_coupling == "lagged"
+        if s.sps_enabled and not lagged:
+            self._sps_prepass(pos, vel, rho)
+        forces.pack_state(pos, vel, rho, self.mass, self.tau, s.reference_density_kg_m3,
+                          s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent, s.sps_enabled,
+                          self.record, self.pressure)
+        if self.analytic_walls:
+            planes, bed = self._current_planes(), self.walls.bed_heights
+        else:
+            planes, bed = self._no_planes, self._no_bed
+        w = self.walls
+        forces.interactions(self.record, s.dim, self.ff_start, self.ff_index,
                             self.fixed_pos, self.fb_start, self.fb_index,
                             self.moving_pos, self.mb_start, self.mb_index,
+                            planes, bed, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
+                            self.wall_table, self.wall_step,
                             h, alpha, s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
-                            s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled,
+                            s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled, lagged,
+                            s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m,
                             s.artificial_viscosity_alpha, s.delta_sph_coefficient, s.gravity_m_s2,
                             s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
-                            s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu)
+                            s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t)
 
     def _cfl_dt(self) -> float:
         s = self.settings
@@ -406,7 +449,7 @@ class Simulation:
     def _current_planes(self) -> np.ndarray:
         """Wall planes at the current time: rows in ``moving_plane_rows`` follow the moving boundary."""
         planes = self.walls.planes
-        if self.walls.moving_plane_rows and self.moving_base.shape[0]:
+        if self.walls.moving_plane_rows:
             planes = planes.copy()
             d = self.settings.dim
             for r in self.walls.moving_plane_rows:
@@ -439,7 +482,7 @@ class Simulation:
         }
 
     # ------------------------------------------------------------------ state for checkpoints
-    STATE_ARRAYS = ("pos", "vel", "rho", "mass", "ids", "moving_base", "vel_prev", "rho_prev")
+    STATE_ARRAYS = ("pos", "vel", "rho", "mass", "ids", "moving_base", "vel_prev", "rho_prev", "tau", "nu_t")
     STATE_SCALARS = ("time_s", "step", "next_sample_index", "dt_initial")
 
     def state(self) -> dict:
@@ -452,7 +495,7 @@ class Simulation:
     def restore(self, state: dict) -> None:
         """Load a state saved by :meth:`state` (taken right after a rebuild) and rebuild identically."""
         for k in self.STATE_ARRAYS:
-            if getattr(self, k) is None:
+            if getattr(self, k) is None or (k in ("tau", "nu_t") and k not in state):
                 continue
             arr = np.ascontiguousarray(state[k])
             if arr.shape != getattr(self, k).shape:

@@ -1,0 +1,140 @@
+"""Speed options of issue 7 against their references: the analytic Monaghan–Kajtar wall against the
+boundary-particle lattice it replaces, and the lagged SPS stress against the pre-pass."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from surfsph.sph import forces, geometry, kernels
+from surfsph.sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
+from surfsph.sph import runner
+
+DX = 0.02
+
+
+def _lattice_sum(dim, distance, offset, h, db):
+    """Normal component of Σ_k (r/r²) Φ(r/h) over a plane lattice at spacing db, fluid at height d."""
+    n = int(math.ceil(2 * h / db)) + 2
+    ticks = (np.arange(-n, n + 1) * db)
+    if dim == 3:
+        gx, gy = np.meshgrid(ticks + offset[0], ticks + offset[1])
+        r2 = gx**2 + gy**2 + distance**2
+    else:
+        r2 = (ticks + offset[0]) ** 2 + distance**2
+    q = np.sqrt(r2) / h
+    phi = np.where(q < 2, (1 - q / 2) ** 4 * (1 + 2 * q), 0.0)
+    return float(np.sum(phi * distance / r2))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_wall_profile_is_the_lateral_average_of_the_particle_wall(dim):
+    """G(d) (forces.wall_force_profile, no stiffening) = the boundary-lattice sum averaged over the
+    lateral position of the fluid particle (exact identity: a lattice sum averaged over one cell is the
+    integral over the plane divided by the cell area).  Tolerance 2e-3 relative: a 12^(d-1)-point
+    midpoint average of the lattice sum, whose own error at d ≥ 0.2 dx is below 1e-3 (measured)."""
+    h = 1.3 * DX
+    db = DX / 3
+    table, step = forces.wall_force_profile(dim, h, db, 0.0, 0.05 * DX)
+    m = 12
+    offsets = (np.arange(m) + 0.5) / m * db
+    for d_over_dx in (0.2, 0.33, 0.5, 0.8, 1.2, 1.8, 2.4):
+        d = d_over_dx * DX
+        if dim == 3:
+            avg = np.mean([_lattice_sum(3, d, (a, b), h, db) for a in offsets for b in offsets])
+        else:
+            avg = np.mean([_lattice_sum(2, d, (a,), h, db) for a in offsets])
+        g = float(np.interp(d, np.arange(table.size) * step, table))
+        assert g == pytest.approx(avg, rel=2e-3, abs=1e-6 / DX), d_over_dx
+
+
+def test_stiffened_profile_only_changes_the_near_wall_part():
+    h, db = 1.3 * DX, DX / 3
+    plain, step = forces.wall_force_profile(3, h, db, 0.0, 0.05 * DX)
+    stiff, _ = forces.wall_force_profile(3, h, db, DX / 3, 0.05 * DX)
+    d = np.arange(plain.size) * step
+    far = d >= DX / 3
+    assert np.array_equal(plain[far], stiff[far])
+    assert np.all(stiff[~far] >= plain[~far])
+    assert np.all(np.diff(stiff[d <= DX / 3]) <= 1e-9 * stiff.max())  # grows monotonically towards the wall
+    # the plain 3D profile vanishes at the wall: the weakness the stiffening removes
+    assert plain[0] == 0.0 and stiff[0] > 5 * plain[np.argmin(np.abs(d - 0.5 * DX))]
+
+
+def _tank(physics, dim, walls_model, width=0.3, depth=0.2):
+    physics = dict(physics, boundary_model=walls_model)
+    s = SolverSettings.from_config(physics, dim, DX, depth_m=depth, fall_height_m=depth, still_water_level_m=depth)
+    db = DX / s.boundary_spacing_ratio
+    if dim == 2:
+        fluid = geometry.fill_fluid(DX, (0.0, width), depth)
+        bnd = geometry.box_walls_2d(db, width, depth + 0.1, overhang_m=s.support_radius_m)
+        planes = [[0, 0, 0, 1.0], [0, 0, 1.0, 0], [width, 0, -1.0, 0]]
+        lo, hi = [-0.1, -0.1], [width + 0.1, depth + 0.2]
+    else:
+        fluid = geometry.fill_fluid(DX, (0.0, width), depth, y_range=(0.0, width))
+        bnd = geometry.box_walls_3d(db, width, width, depth + 0.1)
+        planes = [[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0], [width, 0, 0, -1.0, 0, 0],
+                  [0, 0, 0, 0, 1.0, 0], [0, width, 0, 0, -1.0, 0]]
+        lo, hi = [-0.1] * 3, [width + 0.1, width + 0.1, depth + 0.2]
+    rho = hydrostatic_density(fluid[:, -1], depth, s)
+    return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * DX**dim, bnd, lo, hi,
+                      walls=Walls(planes=np.array(planes, dtype=float)))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_analytic_wall_pushes_the_bottom_layer_as_the_particle_wall(physics, dim):
+    """At t = 0 the bottom layer sits at dx/2, where the particle wall's sum is uniform along the wall
+    to 6e-4 (3D) / 1e-6 (2D) of its value: both models must give the same vertical acceleration of the
+    interior bottom layer (within 1e-3 of the wall force there) and the same interior accelerations."""
+    sims = {m: _tank(physics, dim, m) for m in ("particles", "analytic")}
+    acc = {}
+    for m, sim in sims.items():
+        sim.evaluate(sim.pos, sim.vel, sim.rho)
+        order = np.lexsort(sim.pos.T[::-1])
+        acc[m] = (sim.pos[order], sim.acc[order])
+    pos = acc["particles"][0]
+    assert np.array_equal(pos, acc["analytic"][0])
+    x, z = pos[:, 0], pos[:, -1]
+    inner = (x > 0.1) & (x < 0.2)
+    if dim == 3:
+        inner &= (pos[:, 1] > 0.1) & (pos[:, 1] < 0.2)
+    bottom = inner & (np.abs(z - 0.5 * DX) < 1e-9)
+    s = sims["analytic"].settings
+    k_over_beta = s.boundary_scale * max(s.still_water_level_m - 0.5 * DX, s.boundary_depth_floor_m)
+    wall_force = k_over_beta * float(np.interp(0.5 * DX, np.arange(sims["analytic"].wall_table.size)
+                                               * sims["analytic"].wall_step, sims["analytic"].wall_table))
+    diff = np.abs(acc["particles"][1][bottom, -1] - acc["analytic"][1][bottom, -1])
+    assert diff.max() < 1e-3 * wall_force
+    mid = inner & (z > 4 * s.smoothing_length_m)
+    assert np.array_equal(acc["particles"][1][mid], acc["analytic"][1][mid])  # beyond 2h nothing changes
+
+
+def test_analytic_walls_hold_a_slow_throw(physics, make_dambreak):
+    """The control that the particle wall fails (test_failures.test_beta_three_holds_a_slow_throw):
+    the column thrown at 0.5 m/s against the back wall stays inside for 30 ms with the analytic wall,
+    whose force keeps growing towards the wall."""
+    physics["boundary_model"] = "analytic"
+    sim = make_dambreak(physics, a_over_dx=10, velocity=(-0.5, 0.0))
+    assert runner.run(sim, 0.03, progress_interval_wall_s=1e9)
+    assert sim.pos[:, 0].min() > -0.5 * sim.settings.particle_spacing_m
+
+
+def test_lagged_sps_equals_prepass_on_the_same_state(physics, make_dambreak):
+    """The stress summed inside the force pass is the pre-pass's formula: two lagged evaluations of
+    one state give the pre-pass's τ/ρ² and ν_t to round-off, and then the same accelerations."""
+    physics["sps"]["coupling"] = "lagged"
+    sim = make_dambreak(physics, a_over_dx=10, velocity=(0.3, -0.2))
+    for _ in range(5):
+        sim.begin_step()
+        sim.advance(1.0)
+    sim.evaluate(sim.pos, sim.vel, sim.rho)
+    sim.evaluate(sim.pos, sim.vel, sim.rho)
+    tau_lagged, nu_lagged, acc_lagged = sim.tau.copy(), sim.nu_t.copy(), sim.acc.copy()
+    sim.settings.sps_coupling = "prepass"
+    sim.evaluate(sim.pos, sim.vel, sim.rho)
+    assert np.max(np.abs(sim.nu_t)) > 0.0
+    np.testing.assert_allclose(tau_lagged, sim.tau, rtol=1e-10, atol=1e-14 * np.abs(sim.tau).max())
+    np.testing.assert_allclose(nu_lagged, sim.nu_t, rtol=1e-10, atol=1e-16)
+    np.testing.assert_allclose(acc_lagged, sim.acc, rtol=1e-10, atol=1e-10)
