@@ -1,22 +1,43 @@
-"""Solver cost benchmark: ns per particle-step for 2D and 3D dam breaks, 2-thread / 1-thread ratio,
-per-phase split, peak memory per particle.  Prints JSON.
+"""Solver cost benchmark (issues 3 and 7): one JSON object per line per (case, physics, walls, threads).
 
-Each scene runs in its own subprocess (so its peak RSS is its own): build the Simulation, warm up
-(Numba compiles on first use; cache=True afterwards), then, for 1 and 2 threads (numba.set_num_threads),
-time ``steps`` full steps (begin_step + advance: two force evaluations with the predictor-corrector)
-and each phase on its own with the Simulation's methods and kernels:
-rebuild (counting sort + reorder + Verlet lists), sps (forces.sps_stress), interactions
-(forces.interactions), integration (integrate.predictor + corrector), checks (Simulation.check).
+Cases
+  dambreak3d_<N>   3D dam break, column a × a × 2a at dx = 0.01 m, h = 1.3 dx, in a tank 3a long,
+                   N ≈ 50k, 200k, 1M fluid particles ("--sizes" to change);
+  test3_dx<dx>     the Drønen test-3 scene of config/config.yaml at particle spacing dx ("--scenes").
+Physics variants
+  av   artificial viscosity α = 0.01, no SPS (comparable to DualSPHysics' defaults);
+  sps  the seed's set-up (laminar + SPS, no AV), SPS as a pre-pass ("prepass") or fused into the
+       previous force pass ("lagged");
+each with Monaghan–Kajtar boundary particles ("particles", the reference) and with the
+pre-integrated walls ("analytic").
 
-Run: PYTHONPATH=src python benchmarks/bench_solver.py [--quick]   (total < 3 min on 2 cores)
-Do not run while others benchmark: the 2-thread figure needs both cores.
+Every configuration runs in its own subprocess (its peak RSS is its own): build, warm up (Numba
+compiles on first use; cache=True afterwards), then for 1 and 2 threads (numba.set_num_threads)
+time ``steps`` full steps (begin_step + advance: two force evaluations with the predictor–corrector)
+and each phase on its own:
+  neighbour_build   Simulation.rebuild (counting sort, reorder, Verlet lists), per step = 1/interval;
+  forces            pack_state + interactions, split into fluid–fluid and fluid–boundary (the
+                    interactions run once with the boundary lists emptied);
+  sps               the SPS pre-pass (0 when lagged: it is inside the forces);
+  integration       predictor + corrector; other = the rest of the measured step (checks, dt, moving
+                    boundary, Shepard filter every 20 steps).
+Keys: case, dim, n_fluid, n_boundary, threads, dtype, integrator, physics, walls, sps_coupling,
+particle_steps_per_s, force_evaluations_per_s (fluid particles × force evaluations / s over whole
+steps), pair_interactions_per_s (listed fluid–fluid + fluid–boundary pairs × evaluations / s),
+ns_per_particle_step, bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid),
+neighbours_per_particle, phase_share (of one step), phase_ns_per_particle_step, and
+speedup_2_over_1_threads (same process, same state) on the 2-thread line.
+
+Run: PYTHONPATH=src python benchmarks/bench_solver.py [--quick] [--sizes 50000 200000 1000000]
+     [--scenes 0.04] [--steps 4]            (full default set ≈ 15 min on 2 cores)
+Do not run while anything else runs: the 2-thread figure needs both cores.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
-import math
 import os
 import resource
 import subprocess
@@ -32,15 +53,26 @@ def _rss_mb() -> float:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
-def build_dambreak(dim: int, n_target: int):
+def _physics(variant: str, walls: str, coupling: str) -> dict:
+    import yaml
+
+    physics = yaml.safe_load(open(ROOT / "config" / "config.yaml"))["physics"]
+    physics = copy.deepcopy(physics)
+    physics["boundary_model"] = walls
+    physics["sps"]["coupling"] = coupling
+    if variant == "av":
+        physics["sps"]["enabled"] = False
+        physics["artificial_viscosity_alpha"] = 0.01
+    return physics
+
+
+def build_dambreak(dim: int, n_target: int, physics: dict):
     """Column a × (a) × 2a at dx = 0.01 holding ≈ n_target particles, in a tank 3a long."""
     import numpy as np
-    import yaml
 
     from surfsph.sph import geometry
     from surfsph.sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
 
-    physics = yaml.safe_load(open(ROOT / "config" / "config.yaml"))["physics"]
     dx = 0.01
     n_a = round((n_target / 2) ** (1 / dim))
     a = n_a * dx
@@ -48,20 +80,31 @@ def build_dambreak(dim: int, n_target: int):
     s = SolverSettings.from_config(physics, dim, dx, depth_m=column, fall_height_m=column, still_water_level_m=column)
     db = dx / s.boundary_spacing_ratio
     top = 2.5 * a
+    particles = s.boundary_model == "particles"
     if dim == 2:
         fluid = geometry.fill_fluid(dx, (0.0, a), column)
-        bnd = geometry.box_walls_2d(db, 3 * a, top)
+        bnd = geometry.box_walls_2d(db, 3 * a, top) if particles else np.zeros((0, 2))
         lo, hi = [-0.05, -0.05], [3 * a + 0.05, top + 0.05]
         planes = np.array([[0, 0, 0, 1.0], [0, 0, 1.0, 0], [3 * a, 0, -1.0, 0]])
     else:
         fluid = geometry.fill_fluid(dx, (0.0, a), column, y_range=(0.0, a))
-        bnd = geometry.box_walls_3d(db, 3 * a, a, top)
+        bnd = geometry.box_walls_3d(db, 3 * a, a, top) if particles else np.zeros((0, 3))
         lo, hi = [-0.05] * 3, [3 * a + 0.05, a + 0.05, top + 0.05]
         planes = np.array([[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0], [3 * a, 0, 0, -1.0, 0, 0],
                            [0, 0, 0, 0, 1.0, 0], [0, a, 0, 0, -1.0, 0]])
     rho = hydrostatic_density(fluid[:, -1], column, s)
-    sim = Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes))
-    return sim
+    return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes))
+
+
+def build_scene(dx: float, physics: dict):
+    """The test-3 scene of config/config.yaml at spacing dx, with this physics section."""
+    from surfsph.config import case_config, load_config
+    from surfsph.scene import build_scene as scene_builder
+
+    cfg = load_config([ROOT / "config" / "config.yaml"])
+    case = case_config(cfg, "test3")
+    case["physics"] = physics
+    return scene_builder(case, dx).simulation
 
 
 def _timed(fn, reps):
@@ -71,55 +114,71 @@ def _timed(fn, reps):
     return (time.perf_counter() - t0) / reps
 
 
-def worker(dim: int, n_target: int, steps: int) -> dict:
+def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int) -> list[dict]:
     import numba
     import numpy as np
 
     from surfsph.sph import forces, integrate, kernels
 
+    physics = _physics(variant, walls, coupling)
     numba.set_num_threads(1)
-    tiny = build_dambreak(dim, 200)  # load every compiled kernel first: RSS baseline excludes code
-    tiny.begin_step()
-    tiny.advance(10.0)
-    tiny.check()
+    tiny = build_dambreak(3, 300, physics)  # load every compiled kernel first: RSS baseline excludes code
+    for _ in range(2):
+        tiny.begin_step()
+        tiny.advance(10.0)
     del tiny
     rss0 = _rss_mb()
     t_build = time.perf_counter()
-    sim = build_dambreak(dim, n_target)
+    if case == "dambreak3d":
+        sim = build_dambreak(3, int(size), physics)
+        label = f"dambreak3d_{int(size)}"
+    else:
+        sim = build_scene(float(size), physics)
+        label = f"test3_dx{size:g}"
     t_build = time.perf_counter() - t_build
     n = sim.n_fluid
     s = sim.settings
     h = s.smoothing_length_m
-    alpha = kernels.wendland_normalisation(h, dim)
-    for _ in range(2):  # warm-up (compilation is cached; this also sizes the work arrays)
+    alpha = kernels.wendland_normalisation(h, s.dim)
+    t_end = 1e9
+    for _ in range(2):  # warm-up (sizes the work arrays; leaves the lists fresh)
         sim.begin_step()
-        sim.advance(10.0)
-    out = {"dim": dim, "n_fluid": n, "n_fixed_boundary": int(sim.fixed_pos.shape[0]),
-           "build_s": round(t_build, 3), "threads": {}}
-    max_threads = numba.config.NUMBA_NUM_THREADS
-    for threads in sorted({1, min(2, max_threads)}):
+        sim.advance(t_end)
+    lines = []
+    per_thread = {}
+    empty_start = np.zeros(n + 1, dtype=np.int64)
+    empty_index = np.zeros(0, dtype=np.int32)
+    for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
         numba.set_num_threads(threads)
         sim.begin_step()
-        sim.advance(10.0)
+        sim.advance(t_end)
         t0 = time.perf_counter()
         for _ in range(steps):
             sim.begin_step()
-            sim.advance(10.0)
+            sim.advance(t_end)
         per_step = (time.perf_counter() - t0) / steps
-        reps = max(1, steps // 2)
+        reps = max(2, steps // 2)
+        lagged = s.sps_coupling == "lagged"
+        w = sim.walls
+        planes = sim._current_planes() if sim.analytic_walls else sim._no_planes
+        bed = w.bed_heights if sim.analytic_walls else sim._no_bed
 
-        def sps():
-            forces.sps_stress(sim.pos, sim.vel, sim.rho, sim.mass, sim.ff_start, sim.ff_index, h, alpha,
-                              s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m, sim.tau, sim.nu_t)
-
-        def inter():
-            forces.interactions(sim.pos, sim.vel, sim.rho, sim.mass, sim.pressure, sim.tau, sim.ff_start,
-                                sim.ff_index, sim.fixed_pos, sim.fixed_coef, sim.fb_start, sim.fb_index,
-                                sim.moving_pos, sim.moving_coef, sim.mb_start, sim.mb_index, h, alpha,
-                                s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
-                                s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled,
+        def forces_pass(boundary=True):
+            forces.pack_state(sim.pos, sim.vel, sim.rho, sim.mass, sim.tau, s.reference_density_kg_m3,
+                              s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent, s.sps_enabled,
+                              sim.record, sim.pressure)
+            fb = (sim.fb_start, sim.fb_index) if boundary else (empty_start, empty_index)
+            mb = (sim.mb_start, sim.mb_index) if boundary else (empty_start, empty_index)
+            forces.interactions(sim.record, s.dim, sim.ff_start, sim.ff_index, sim.fixed_pos, *fb,
+                                sim.moving_pos, *mb, planes if boundary else sim._no_planes,
+                                bed if boundary else sim._no_bed, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
+                                sim.wall_table if boundary else np.zeros(1), sim.wall_step,
+                                h, alpha, s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
+                                s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled, lagged,
+                                s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m,
                                 s.artificial_viscosity_alpha, s.delta_sph_coefficient, s.gravity_m_s2,
-                                sim.acc, sim.drho, sim.max_mu)
+                                s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
+                                s.boundary_depth_floor_m, sim.acc, sim.drho, sim.max_mu, sim.tau, sim.nu_t)
 
         pos, vel, rho = sim.pos.copy(), sim.vel.copy(), sim.rho.copy()
 
@@ -127,54 +186,84 @@ def worker(dim: int, n_target: int, steps: int) -> dict:
             integrate.predictor(pos, vel, rho, sim.acc, sim.drho, 0.0, sim._pos_half, sim._vel_half, sim._rho_half)
             integrate.corrector(pos, vel, rho, sim.acc, sim.drho, 0.0)
 
-        phases = {"rebuild": _timed(sim.rebuild, reps), "sps": _timed(sps, reps),
-                  "interactions": _timed(inter, reps), "integration": _timed(integration, reps),
-                  "checks": _timed(sim.check, reps)}
-        out["threads"][str(threads)] = {
+        t_rebuild = _timed(sim.rebuild, reps)
+        t_sps = _timed(lambda: sim._sps_prepass(sim.pos, sim.vel, sim.rho), reps) if (s.sps_enabled and not lagged) else 0.0
+        t_forces = _timed(forces_pass, reps)
+        t_ff = _timed(lambda: forces_pass(False), reps)
+        t_int = _timed(integration, reps)
+        evaluations = 2 if s.integrator == "predictor_corrector" else 1
+        phases = {"neighbour_build": t_rebuild / s.neighbour_rebuild_interval_steps,
+                  "forces_fluid_fluid": evaluations * t_ff,
+                  "forces_fluid_boundary": evaluations * max(t_forces - t_ff, 0.0),
+                  "sps": evaluations * t_sps, "integration": t_int}
+        phases["other"] = max(per_step - sum(phases.values()), 0.0)
+        pairs = float(sim.ff_start[-1] + sim.fb_start[-1] + sim.mb_start[-1])
+        line = {
+            "case": label, "dim": s.dim, "n_fluid": n,
+            "n_boundary": int(sim.fixed_pos.shape[0] + sim.moving_pos.shape[0]),
+            "threads": threads, "dtype": "float64", "integrator": s.integrator, "physics": variant,
+            "walls": walls, "sps_coupling": coupling if s.sps_enabled else None,
+            "particle_steps_per_s": n / per_step,
+            "force_evaluations_per_s": n * evaluations / per_step,
+            "pair_interactions_per_s": pairs * evaluations / per_step,
             "ns_per_particle_step": per_step / n * 1e9,
-            "step_ms": per_step * 1e3,
-            "phase_ns_per_particle": {k: v / n * 1e9 for k, v in phases.items()},
-            # one step = 2 x (sps + interactions) + integration + checks + rebuild / (interval ≈ 10)
-            "phase_share_of_step": {
-                "rebuild": phases["rebuild"] / s.neighbour_rebuild_interval_steps / per_step,
-                "sps": 2 * phases["sps"] / per_step, "interactions": 2 * phases["interactions"] / per_step,
-                "integration": phases["integration"] / per_step, "checks": phases["checks"] / per_step},
+            "neighbours_per_particle": {"fluid": float(sim.ff_start[-1] / n),
+                                        "boundary": float((sim.fb_start[-1] + sim.mb_start[-1]) / n)},
+            "phase_share": {k: round(v / per_step, 4) for k, v in phases.items()},
+            "phase_ns_per_particle_step": {k: round(v / n * 1e9, 1) for k, v in phases.items()},
+            "step_s": per_step, "build_s": round(t_build, 2), "dt_s": sim._last_dt,
         }
-    t1 = out["threads"].get("1", {}).get("step_ms")
-    t2 = out["threads"].get("2", {}).get("step_ms")
-    out["time_ratio_2_over_1_threads"] = (t2 / t1) if (t1 and t2) else None
+        per_thread[threads] = per_step
+        lines.append(line)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    out["peak_rss_mb"] = round(peak_mb, 1)
-    out["peak_bytes_per_fluid_particle"] = (peak_mb - rss0) * 2**20 / n
-    out["neighbours_per_particle"] = float(sim.ff_start[-1] / n)
-    return out
+    for line in lines:
+        line["bytes_per_particle"] = round((peak_mb - rss0) * 2**20 / n, 1)
+        line["peak_rss_mb"] = round(peak_mb, 1)
+        if line["threads"] == 2 and 1 in per_thread:
+            line["speedup_2_over_1_threads"] = per_thread[1] / per_thread[2]
+    return lines
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="smaller scenes only")
-    ap.add_argument("--worker", nargs=3, type=int, metavar=("DIM", "N", "STEPS"), help=argparse.SUPPRESS)
+    ap.add_argument("--quick", action="store_true", help="one small dam break per variant (smoke run)")
+    ap.add_argument("--sizes", nargs="*", type=int, default=[50_000, 200_000, 1_000_000],
+                    help="dam-break fluid particle counts (default: 50000 200000 1000000)")
+    ap.add_argument("--scenes", nargs="*", type=float, default=[0.04],
+                    help="test-3 scene particle spacings in m (default: 0.04; 0.02 is 2.5 M particles)")
+    ap.add_argument("--steps", type=int, default=4, help="timed steps per thread count (default 4)")
+    ap.add_argument("--worker", nargs=6, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        print(json.dumps(worker(*args.worker)))
+        case, size, variant, walls, coupling, steps = args.worker
+        for line in worker(case, float(size), variant, walls, coupling, int(steps)):
+            print(json.dumps(line))
         return
-    scenes = [(2, 5000, 20), (2, 20000, 10), (2, 80000, 4),
-              (3, 20000, 6), (3, 50000, 4), (3, 100000, 3), (3, 200000, 2)]
+    variants = [("av", "particles", "prepass"), ("av", "analytic", "prepass"),
+                ("sps", "particles", "prepass"), ("sps", "analytic", "lagged")]
+    jobs = [("dambreak3d", n, *v) for n in args.sizes for v in variants]
+    jobs += [("test3", dx, "sps", w, c) for dx in args.scenes for w, c in (("particles", "prepass"),
+                                                                         ("analytic", "lagged"))]
     if args.quick:
-        scenes = [(2, 5000, 10), (3, 20000, 4)]
+        jobs = [("dambreak3d", 20_000, *v) for v in variants]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
-    t0 = time.time()
-    results = []
-    for dim, n, steps in scenes:
-        proc = subprocess.run([sys.executable, __file__, "--worker", str(dim), str(n), str(steps)],
-                              capture_output=True, text=True, env=env)
+    failed = 0
+    for case, size, variant, walls, coupling in jobs:
+        steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
+        proc = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
+                               str(steps)], capture_output=True, text=True, env=env)
         if proc.returncode:
-            results.append({"dim": dim, "n_target": n, "error": proc.stderr.strip().splitlines()[-1:]})
+            failed += 1
+            print(json.dumps({"case": case, "size": size, "physics": variant, "walls": walls,
+                              "error": (proc.stderr.strip().splitlines() or ["?"])[-1]}), flush=True)
             continue
-        results.append(json.loads(proc.stdout.strip().splitlines()[-1]))
-    print(json.dumps({"cpu_count": os.cpu_count(), "load_average": os.getloadavg(),
-                      "scenes": results, "wall_time_s": round(time.time() - t0, 1)}, indent=1))
+        for line in proc.stdout.strip().splitlines():
+            if line.startswith("{"):
+                print(line, flush=True)
+    print(json.dumps({"summary": True, "cpu_count": os.cpu_count(), "load_average_1_5_15": os.getloadavg(),
+                      "failed_jobs": failed}), flush=True)
+    sys.exit(1 if failed else 0)
 
 
 if __name__ == "__main__":

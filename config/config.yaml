@@ -31,6 +31,15 @@ cases:
     particle_spacings_m: [0.02]
     dimensions: 2
     line_y_m: 3.5               # [assumed] channel centreline
+  test3_fast:
+    description: "test 3* with the speed options of issue 7: analytic walls and the lagged SPS stress (not in run_cases)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 3
+    overrides:
+      physics:
+        boundary_model: analytic
+        sps: {coupling: lagged}
 
 geometry:
   tank_width_m: 4.0               # [seed] side walls are symmetry lines of a full rip system

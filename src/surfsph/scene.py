@@ -85,15 +85,22 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
     # support, so without the overlap the ends of the side walls push fluid at the wall/bed
     # corners down into the bed (seen at the shoreline corners before this overlap).
     x_far = x_end + h2
+    # analytic walls (physics.boundary_model) act through the planes and the bed height field below;
+    # the boundary particles are then not built at all
+    particles = settings.boundary_model == "particles"
     if dim == 3:
         fluid, volume = geometry.fill_fluid_conforming(dx, (x_piston, x_end), swl, bed_fn, y_range=(0.0, width))
-        bed = geometry.height_field_boundary(db, (x_back, x_far), bed_fn, y_range=(-h2, width + h2), z_max_m=top)
-        walls_y = [geometry.vertical_wall_y(y, db, (x_back, x_far), top, bed_fn, below_bed_m=h2)
-                   for y in (0.0, width)]
-        back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), y_range=(-h2, width + h2), bed_fn=bed_fn,
-                                        below_bed_m=h2)
-        fixed = np.concatenate([bed, *walls_y, back])
-        piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top), y_range=(-h2, width + h2))
+        if particles:
+            bed = geometry.height_field_boundary(db, (x_back, x_far), bed_fn, y_range=(-h2, width + h2),
+                                                 z_max_m=top)
+            walls_y = [geometry.vertical_wall_y(y, db, (x_back, x_far), top, bed_fn, below_bed_m=h2)
+                       for y in (0.0, width)]
+            back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), y_range=(-h2, width + h2),
+                                            bed_fn=bed_fn, below_bed_m=h2)
+            fixed = np.concatenate([bed, *walls_y, back])
+            piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top), y_range=(-h2, width + h2))
+        else:
+            fixed = piston_particles = np.zeros((0, 3))
         lower = [x_back - h2, -2 * h2, -2 * h2]
         upper = [x_far + h2, width + 2 * h2, top + 0.3]
         planes = np.array([
@@ -110,10 +117,13 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
     else:
         bed2 = lambda x, y: bed_fn(x)  # noqa: E731
         fluid, volume = geometry.fill_fluid_conforming(dx, (x_piston, x_end), swl, bed2)
-        bed = geometry.height_field_boundary(db, (x_back, x_far), bed2, z_max_m=top)
-        back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), bed_fn=bed2, below_bed_m=h2)
-        fixed = np.concatenate([bed, back])
-        piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top))
+        if particles:
+            bed = geometry.height_field_boundary(db, (x_back, x_far), bed2, z_max_m=top)
+            back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), bed_fn=bed2, below_bed_m=h2)
+            fixed = np.concatenate([bed, back])
+            piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top))
+        else:
+            fixed = piston_particles = np.zeros((0, 2))
         lower = [x_back - h2, -2 * h2]
         upper = [x_far + h2, top + 0.3]
         planes = np.array([[x_piston, 0, 1.0, 0], [x_end, 0, -1.0, 0]])
