@@ -125,6 +125,33 @@ def reference(tmp_path_factory):
     return overlay, run_dir, _probe_data(base / "probes"), wall
 
 
+# =========================================================================== SIGTERM
+def test_sigterm_checkpoints_stops_and_resumes(reference, tmp_path):
+    """SIGTERM (a batch system's time limit) during a run: the run checkpoints at its next neighbour
+    rebuild, exits 1 with a one-line message, writes no complete.json; the rerun finishes and the
+    probe files equal the uninterrupted run's."""
+    overlay, _, ref, _ = reference
+    run_dir = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "surfsph.cli", *_simulate_argv(overlay, run_dir)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV)
+    deadline = time.time() + 120
+    while not (run_dir / "checkpoint.npz").exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    if proc.poll() is not None:
+        pytest.skip("the run finished before its first checkpoint (machine too fast for this trial)")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the run reached its end before the signal's next rebuild")
+    assert proc.returncode == 1, err[-2000:]
+    assert "stopped by SIGTERM" in err and "Traceback" not in err, err[-2000:]
+    assert (run_dir / "checkpoint.npz").exists() and not (run_dir / "complete.json").exists()
+    again = _surfsph(_simulate_argv(overlay, run_dir))
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert _surfsph(_extract_argv(overlay, run_dir, tmp_path / "probes")).returncode == 0
+    _assert_same(ref, _probe_data(tmp_path / "probes"), "SIGTERM")
+
+
 # =========================================================================== kill -9
 def _kill_simulate_trial(overlay, run_dir: Path, delay_s: float, kills: int = 1) -> bool:
     """Start simulate, SIGKILL it after ``delay_s`` (``kills`` times, each after a fresh start), then

@@ -260,14 +260,16 @@ def test_neighbour_list_vs_brute_force(dim, same):
     others_sorted = np.ascontiguousarray(others[order])
     if same:
         pts = others_sorted
-    start, index = neighbours.build_list(pts, others_sorted, start_c, grid.origin_m, grid.cell_size_m,
-                                         grid.shape, radius, same)
     hit = _brute_pairs(pts, others_sorted, radius, same)
-    assert start[-1] == hit.sum()
-    for a in range(pts.shape[0]):
-        listed = index[start[a]:start[a + 1]]
-        assert len(set(listed.tolist())) == listed.size
-        assert set(listed.tolist()) == set(np.flatnonzero(hit[a]).tolist())
+    # default chunking; and many small chunks with a buffer too narrow for most lists (the widening path)
+    for capacity, chunk in ((None, 65536), (2, 97)):
+        start, index = neighbours.build_list(pts, others_sorted, start_c, grid.origin_m, grid.cell_size_m,
+                                             grid.shape, radius, same, capacity=capacity, chunk=chunk)
+        assert start[-1] == hit.sum()
+        for a in range(pts.shape[0]):
+            listed = index[start[a]:start[a + 1]]
+            assert len(set(listed.tolist())) == listed.size
+            assert set(listed.tolist()) == set(np.flatnonzero(hit[a]).tolist())
 
 
 def test_max_displacement():

@@ -88,7 +88,7 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
     n_particles = counts["n_fluid"]
     summary = {
         "case": case_cfg["name"], "particle_spacing_m": particle_spacing_m, "dimensions": scene.dim,
-        "complete": bool(complete), "resumed": resumed, "time_s": sim.time_s, "steps": sim.step,
+        "complete": bool(complete), "stopped_by": getattr(sim, "stop_reason", None), "resumed": resumed, "time_s": sim.time_s, "steps": sim.step,
         "samples": sim.next_sample_index, "sample_interval_s": sample_interval,
         "this_invocation": {"wall_s": wall, "build_s": build_s, "steps": steps,
                             "simulated_s": sim.time_s - t_sim0,

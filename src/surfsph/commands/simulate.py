@@ -64,4 +64,9 @@ def run(args) -> int:
                                       "complete" if summary["complete"] else "stopped early",
                                       time.time() - t0)
     print(json.dumps(summary, indent=2))
+    if summary.get("stopped_by") not in (None, "requested"):
+        # stopped by a signal (batch time limit, Ctrl-C): the checkpoint is written; rerun to continue
+        print(f"surfsph simulate: stopped by {summary['stopped_by']} at t = {summary['time_s']:.4f} s after "
+              f"checkpointing; run the same command again to continue", file=sys.stderr)
+        return 1
     return 0

@@ -78,25 +78,25 @@ def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size
                                   radius2, same_set, buffer, row, capacity)
 
 
-@njit(cache=True)
-def _compact(buffer, counts, out, offset):
-    k = offset
-    for row in range(counts.size):
+@njit(cache=True, parallel=True)
+def _compact(buffer, counts, offsets, out):
+    """out[offsets[row] : offsets[row] + counts[row]] = buffer[row, :counts[row]] for every row."""
+    for row in prange(counts.size):
+        base = offsets[row]
         for c in range(counts[row]):
-            out[k] = buffer[row, c]
-            k += 1
-    return k
+            out[base + c] = buffer[row, c]
 
 
 _CHUNK = 65536
 
 
-def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None):
+def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None,
+               chunk=_CHUNK):
     """Neighbours of each of ``points`` among ``others`` (binned by ``other_cell_start``) within ``radius``.
 
     ``same_set``: points and others are the same array (self excluded).  Returns (start, index):
     start (n + 1,) int64, index (start[n],) int32.  One scan of the cells per point: points are
-    taken in chunks of 65 536, each chunk's lists written to a fixed-width buffer in parallel and
+    taken in chunks (65 536 by default), each chunk's lists written to a fixed-width buffer in parallel and
     then compacted in order (a chunk whose largest list overflows the buffer is redone wider).
     """
     n = points.shape[0]
@@ -105,9 +105,9 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     if capacity is None:
         capacity = 64 if dim == 2 else 192  # ≈ 2 × a lattice's count at radius 2.86 dx; widened if needed
     start = np.zeros(n + 1, dtype=np.int64)
-    pieces = []
+    index = np.zeros(0, dtype=np.int32)
     total = 0
-    chunk = min(_CHUNK, max(n, 1))
+    chunk = min(chunk, max(n, 1))
     buffer = np.empty((chunk, capacity), dtype=np.int32)
     counts = np.empty(chunk, dtype=np.int64)
     for first in range(0, n, chunk):
@@ -120,14 +120,18 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
             buffer = np.empty((chunk, widest + 16), dtype=np.int32)
             _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
                         same_set, buffer, counts)
-        piece = np.empty(int(counts[:m].sum()), dtype=np.int32)
-        _compact(buffer, counts[:m], piece, 0)
-        pieces.append(piece)
-        np.cumsum(counts[:m], out=start[first + 1:last + 1])
-        start[first + 1:last + 1] += total
-        total += piece.size
-    index = np.concatenate(pieces) if pieces else np.zeros(0, dtype=np.int32)
-    return start, index
+        ends = np.cumsum(counts[:m])
+        size = int(ends[-1]) if m else 0
+        if total + size > index.size:
+            # room for the rest at this chunk's mean list length + 5 % (one allocation in practice)
+            estimate = total + size + int(1.05 * size / max(m, 1) * (n - last)) + 1024
+            grown = np.empty(estimate, dtype=np.int32)
+            grown[:total] = index[:total]
+            index = grown
+        _compact(buffer, counts[:m], ends - counts[:m] + total, index)
+        start[first + 1:last + 1] = ends + total
+        total += size
+    return start, index[:total]
 
 
 @njit(cache=True, parallel=True)

@@ -11,6 +11,8 @@ from __future__ import annotations
 import csv
 import logging
 import os
+import signal
+import threading
 import time as _time
 from pathlib import Path
 
@@ -89,8 +91,34 @@ def run(sim: Simulation, t_end_s: float, *, checkpoint_path=None, config_hash: s
     """Advance ``sim`` to ``t_end_s``.  Returns True when t_end was reached.
 
     ``stop_after_wall_s`` / ``stop_at_step`` end the call early (after a checkpoint) — used by tests
-    and by batch systems with wall-time limits.
+    and by batch systems with wall-time limits.  SIGTERM and SIGINT (a batch system's time limit,
+    Ctrl-C) do the same at the next neighbour rebuild (at most ~10 steps later): the run checkpoints,
+    flushes its samples and returns False with ``sim.stop_reason`` set.
     """
+    received = []
+
+    def _on_signal(signum, frame):  # noqa: ARG001
+        if received:  # a second signal: stop at once, the last checkpoint stays valid
+            raise KeyboardInterrupt
+        received.append(signal.Signals(signum).name)
+        log.warning("%s received: checkpointing at the next neighbour rebuild, then stopping", received[0])
+
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            previous[sig] = signal.signal(sig, _on_signal)
+    try:
+        return _run(sim, t_end_s, checkpoint_path, config_hash, checkpoint_interval_wall_s, diagnostics,
+                    diagnostics_interval_steps, progress_interval_wall_s, stop_after_wall_s, stop_at_step,
+                    received)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _run(sim, t_end_s, checkpoint_path, config_hash, checkpoint_interval_wall_s, diagnostics,
+         diagnostics_interval_steps, progress_interval_wall_s, stop_after_wall_s, stop_at_step, received):
+    sim.stop_reason = None
     progress = ProgressReporter(t_end_s, progress_interval_wall_s, start_step=sim.step, start_time_s=sim.time_s)
     eps = 1e-12 * max(1.0, t_end_s)
     if sim.samplers and sim.sample_interval_s and sim.time_s >= sim.next_sample_time() - eps:
@@ -104,12 +132,13 @@ def run(sim: Simulation, t_end_s: float, *, checkpoint_path=None, config_hash: s
         if rebuilt and checkpoint_path:
             now = _time.monotonic()
             stop_now = ((stop_after_wall_s is not None and now - started >= stop_after_wall_s)
-                        or (stop_at_step is not None and sim.step >= stop_at_step))
+                        or (stop_at_step is not None and sim.step >= stop_at_step) or bool(received))
             if now - last_checkpoint >= checkpoint_interval_wall_s or stop_now:
                 write_checkpoint(sim, checkpoint_path, config_hash)
                 last_checkpoint = now
                 log.info("checkpoint at t = %.4f s, step %d", sim.time_s, sim.step)
             if stop_now:
+                sim.stop_reason = received[0] if received else "requested"
                 return False
         sim.advance(t_end_s)
         if sim.sample_interval_s and sim.time_s >= sim.next_sample_time() - eps:

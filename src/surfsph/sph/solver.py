@@ -205,8 +205,9 @@ class Simulation:
         self.acc = np.zeros((n, d))
         self.drho = np.zeros(n)
         self.max_mu = np.zeros(n)
-        self.tau = np.zeros((n, 6))
-        self.nu_t = np.zeros(n)
+        n_sps = n if s.sps_enabled else 0  # no SPS storage when SPS is off
+        self.tau = np.zeros((n_sps, 6))
+        self.nu_t = np.zeros(n_sps)
         self.record = np.zeros((n, forces.RECORD_WIDTH))
         self._no_planes = np.zeros((0, 2 * d))
         self._no_bed = np.zeros((1, 1))
@@ -238,9 +239,10 @@ class Simulation:
         if not np.array_equal(order, np.arange(order.size)):
             for name in ("pos", "vel", "rho", "mass", "ids", "vel_prev", "rho_prev", "tau", "nu_t"):
                 arr = getattr(self, name)
-                if arr is not None:
+                if arr is not None and arr.shape[0] == order.size:
                     setattr(self, name, np.ascontiguousarray(arr[order]))
         radius = s.support_radius_m + s.neighbour_skin_m
+        self.ff_index = self.fb_index = self.mb_index = None  # free the old lists before building new ones
         self.ff_start, self.ff_index = neighbours.build_list(
             self.pos, self.pos, self.cell_start, g.origin_m, g.cell_size_m, g.shape, radius, True)
         self.fb_start, self.fb_index = neighbours.build_list(
@@ -317,7 +319,7 @@ class Simulation:
 
     def _cfl_dt(self) -> float:
         s = self.settings
-        return forces.time_step(self.acc, self.max_mu, self.rho, self.nu_t if s.sps_enabled else self.nu_t[:0],
+        return forces.time_step(self.acc, self.max_mu, self.rho, self.nu_t,
                                 s.smoothing_length_m, s.reference_density_kg_m3, s.reference_sound_speed_m_s,
                                 s.tait_exponent, s.laminar_viscosity_m2_s, s.cfl_factor)
 
