@@ -32,7 +32,7 @@ cases:
     dimensions: 2
     line_y_m: 3.5               # [assumed] channel centreline
   test3_fast:
-    description: "test 3* with the speed options of issue 7: analytic walls and the lagged SPS stress (not in run_cases)"
+    description: "test 3* with the speed options of issue 7: analytic walls, lagged SPS stress, Verlet (not in run_cases)"
     crest_depth_m: 0.10
     particle_spacings_m: [0.04]
     dimensions: 3
@@ -40,6 +40,7 @@ cases:
       physics:
         boundary_model: analytic
         sps: {coupling: lagged}
+        integrator: verlet
 
 geometry:
   tank_width_m: 4.0               # [seed] side walls are symmetry lines of a full rip system
@@ -66,6 +67,8 @@ physics:
   reference_density_kg_m3: 1000.0
   tait_exponent: 7.0              # [methods]
   sound_speed_factor: 10.0        # [methods] c0 = factor * max(sqrt(2 g H_fall), U_max)
+  sound_speed_rule: fall_height   # [methods] H_fall = depth + H/2; "velocity": c0 = factor * sound_speed_velocity_m_s (issue 7 option)
+  sound_speed_velocity_m_s: 1.7   # [assumed] expected U_max: crest speed sqrt(g (h + H)) over the test-3 bar crest
   smoothing_length_ratio: 1.3     # [seed] h = 1.3 dx, Wendland C2
   laminar_viscosity_m2_s: 1.0e-6  # [methods]
   sps:

@@ -89,7 +89,7 @@ def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settl
     }
 
 
-@pytest.mark.xfail(reason='Open (issue 3): binned interior pressure is 1.3-3.3 % off ρ0 g (SWL − z) with the defaults (criterion 2 %); the error alternates between depth bins (a lattice-layer pattern). Bug report, not a tolerance to widen.', strict=False)
+@pytest.mark.xfail(reason='Open (issue 3): binned interior pressure is up to 7.5 % off ρ0 g (SWL − z) with the defaults (k_MK = 1.0 lifts the column by dx/2); 2.7-3.1 % at the balance k_MK = 0.64 with either wall model (criterion 2 %; docs/validation.md §8). Bug report, not a tolerance to widen.', strict=False)
 def test_hydrostatic_tank(physics, make_tank, record_property):
     """2D tank 1 m × 0.5 m, dx = 0.02, defaults, 0.5 s settling then 1.5 s (methods.md §13 / §4).
 
@@ -154,7 +154,7 @@ def run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx, t_max=2
     return times, z_sim, err_shift, err_raw
 
 
-@pytest.mark.xfail(reason='Open (issue 3): a particle crosses the back wall at T ≈ 1.9 (a/dx = 20): the Monaghan-Kajtar wall with K = k g D (hydrostatic scale) is too weak for the collapse; see docs/validation.md.', strict=False)
+@pytest.mark.xfail(reason='Open (issue 3): with the particle wall a particle crosses the back wall at t = 0.106 s (a/dx = 20); the analytic wall holds but the front leads Martin & Moyce by up to 0.26 (0.17 at k_MK = 0.64; 0.196 at a/dx = 40 with either wall), criterion 0.15 (docs/validation.md §8).', strict=False)
 def test_dambreak_front_martin_moyce(physics, make_dambreak, reference_dir, record_property):
     """Martin & Moyce (1952), n² = 2, a/dx = 20 (methods.md §13 target a/dx = 40 is the slow test).
 
@@ -213,7 +213,7 @@ def _flume_check(r, target_h, height_tol, celerity_tol, record_property):
     assert abs(c_err) <= celerity_tol
 
 
-@pytest.mark.xfail(reason='Open (issue 3): at dx = 0.05 the waves come out 12-18 % high (criterion 5 %) and celerity −9 to +4 % (criterion 2 %) depending on the boundary-force depth rule; the paddle-fluid gap of the MK wall is the suspect.', strict=False)
+@pytest.mark.xfail(reason='Open (issue 3): at dx = 0.05 the waves come out +11 % high with the defaults (criterion 5 %; celerity +0.7 %, criterion 2 %); across the wall / SPS / k_MK options H scatters from +1.5 to +22 % and celerity from −8 to +0.7 %: at 2 particles per wave height the furthest-particle gauge is noise (docs/validation.md §8).', strict=False)
 def test_piston_flume_coarse(physics, record_property):
     """Coarse piston flume, h = 0.5 m, H = 0.1 m, T = 1.5 s (Biesel stroke, 1-period ramp), dx = 0.05
     (10 particles per depth, 2 per wave height), 12 m flat flume with a vertical end wall.

@@ -227,6 +227,24 @@ properties:
         default: 10.0
         minimum: 1.0
         maximum: 100.0
+      sound_speed_rule:
+        description: >-
+          Which velocity scale sets c0: "fall_height" = sqrt(2 g H_fall) with H_fall the still-water
+          depth plus half the wave height (the depth-based rule, GPUSPH's default); "velocity" =
+          sound_speed_velocity_m_s, the expected maximum flow speed (issue 7 speed option: dt grows
+          as 1/c0) [assumed].
+        type: string
+        enum: [fall_height, velocity]
+        default: fall_height
+      sound_speed_velocity_m_s:
+        description: >-
+          Expected maximum flow speed U_max in m/s for sound_speed_rule = velocity; c0 = factor x
+          U_max.  Default 1.7 m/s = the shallow-water crest speed sqrt(g (h + H)) over the test-3 bar
+          crest (h = 0.10 m, H = 0.19 m) [assumed].
+        type: number
+        default: 1.7
+        exclusiveMinimum: 0.0
+        maximum: 100.0
       smoothing_length_ratio:
         description: Smoothing length over particle spacing, h / dx (dimensionless) [seed] 1.3, Wendland C2.
         type: number

@@ -72,7 +72,11 @@ class SolverSettings:
         """
         g = physics["gravity_m_s2"]
         h = physics["smoothing_length_ratio"] * particle_spacing_m
-        c0 = kernels.reference_sound_speed(g, fall_height_m, max_velocity_m_s, physics["sound_speed_factor"])
+        if physics.get("sound_speed_rule", "fall_height") == "velocity":
+            # c0 = factor · U_max with the configured expected maximum speed (issue 7 option)
+            c0 = physics["sound_speed_factor"] * max(physics.get("sound_speed_velocity_m_s", 1.7), max_velocity_m_s)
+        else:
+            c0 = kernels.reference_sound_speed(g, fall_height_m, max_velocity_m_s, physics["sound_speed_factor"])
         lim = physics["limits"]
         return cls(
             dim=dim, particle_spacing_m=particle_spacing_m, smoothing_length_m=h,
