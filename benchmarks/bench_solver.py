@@ -232,6 +232,9 @@ def main():
     ap.add_argument("--scenes", nargs="*", type=float, default=[0.04],
                     help="test-3 scene particle spacings in m (default: 0.04; 0.02 is 2.5 M particles)")
     ap.add_argument("--steps", type=int, default=4, help="timed steps per thread count (default 4)")
+    ap.add_argument("--large-variants", nargs="*", default=["av:particles", "sps:analytic"],
+                    help="variants run at sizes above 500 000 and on scenes finer than 0.03 m "
+                         "(physics:walls; default av:particles sps:analytic) — the others only below")
     ap.add_argument("--worker", nargs=6, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
@@ -241,9 +244,10 @@ def main():
         return
     variants = [("av", "particles", "prepass"), ("av", "analytic", "prepass"),
                 ("sps", "particles", "prepass"), ("sps", "analytic", "lagged")]
-    jobs = [("dambreak3d", n, *v) for n in args.sizes for v in variants]
-    jobs += [("test3", dx, "sps", w, c) for dx in args.scenes for w, c in (("particles", "prepass"),
-                                                                         ("analytic", "lagged"))]
+    large = {tuple(v.split(":")) for v in args.large_variants}
+    jobs = [("dambreak3d", n, *v) for n in args.sizes for v in variants if n <= 500_000 or v[:2] in large]
+    jobs += [("test3", dx, "sps", w, c) for dx in args.scenes
+             for w, c in (("particles", "prepass"), ("analytic", "lagged")) if dx >= 0.03 or ("sps", w) in large]
     if args.quick:
         jobs = [("dambreak3d", 20_000, *v) for v in variants]
     env = dict(os.environ)

@@ -1,7 +1,8 @@
 # CI overlay: snakemake --cores 2 --configfile config/ci.yaml
 # Merged over config/config.yaml (mappings key by key, lists replaced): adds the coarse case `ci`
-# (test 1A geometry, dx = 0.1 m, 2 wave periods) and runs only that case.
-run_cases: [ci]
+# (test 1A geometry, dx = 0.1 m, 2 wave periods) and its speed-option variant `ci_fast`, and runs
+# only those two (the speed-accuracy chart then shows what the options cost and change).
+run_cases: [ci, ci_fast]
 
 cases:
   ci:
@@ -10,6 +11,34 @@ cases:
     particle_spacings_m: [0.1]
     dimensions: 3
     overrides:
+      run:
+        duration_s: 3.0            # 2 periods of 1.5 s (after 0.5 s of settling): a smoke test of the chain
+      averaging:
+        spinup_periods: 1
+        windows:
+          - {name: last1, end_s: 3.0, periods: 1}
+        primary_window: last1
+      probes:
+        vertical_spacing_m: 0.05
+        grid:
+          spacing_x_m: 0.5
+          spacing_y_m: 0.5
+        transect:
+          spacing_y_m: 0.1
+        gauges:
+          spacing_x_m: 1.0
+  ci_fast:
+    description: "ci with the speed options of issue 7: analytic walls, lagged SPS, Verlet"
+    crest_depth_m: 0.15
+    particle_spacings_m: [0.1]
+    dimensions: 3
+    variant: fast
+    variant_of: ci
+    overrides:
+      physics:
+        boundary_model: analytic
+        sps: {coupling: lagged}
+        integrator: verlet
       run:
         duration_s: 3.0            # 2 periods of 1.5 s (after 0.5 s of settling): a smoke test of the chain
       averaging:

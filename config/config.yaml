@@ -36,6 +36,8 @@ cases:
     crest_depth_m: 0.10
     particle_spacings_m: [0.04]
     dimensions: 3
+    variant: fast
+    variant_of: test3
     overrides:
       physics:
         boundary_model: analytic

@@ -42,6 +42,7 @@ class Run:
     dx_m: float
     means: Path
     variant: str = "baseline"
+    variant_of: str | None = None
     dimensions: int = 3
     findings: Path | None = None
     comparison: Path | None = None
@@ -77,7 +78,8 @@ def runs_from_config(config: dict, cases: Iterable[str] | None = None, results_d
             d = format_dx(dx)
             base = results / case / f"dx{d}"
             out.append(Run(case=case, dx_m=float(dx), means=base / "means.nc",
-                           variant=str(cc.get("variant", "baseline")), dimensions=int(cc["dimensions"]),
+                           variant=str(cc.get("variant", "baseline")), variant_of=cc.get("variant_of"),
+                           dimensions=int(cc["dimensions"]),
                            findings=base / "findings.json", comparison=base / "comparison.json",
                            benchmark=bench / "results" / "simulate" / f"{case}_dx{d}.tsv",
                            figures_dir=base / "figures", figure_names=figure_names(cc["dimensions"]),
@@ -503,7 +505,7 @@ def _first_metric(metrics: dict[str, float], word: str) -> float:
 # --------------------------------------------------------------------------- speed/accuracy
 CSV_COLUMNS = ("case", "dx_m", "variant", "dimensions", "core_hours", "wall_s", "max_rss_mb",
                "cost_source", "comparison_status", "lab_transect_rmse_m_s", "lab_setup_rmse_m",
-               "lab_metrics", "reference_dx_m", "transect_rmse_vs_finest_m_s", "setup_rmse_vs_finest_m",
+               "lab_metrics", "reference_case", "reference_dx_m", "transect_rmse_vs_finest_m_s", "setup_rmse_vs_finest_m",
                "offshore_gauge_x_m", "offshore_wave_height_m", "wave_height_target_m",
                "wave_height_rel_error")
 
@@ -512,8 +514,9 @@ def speed_accuracy_table(runs: list[Run]) -> list[dict[str, Any]]:
     """One row per run (columns :data:`CSV_COLUMNS`).
 
     Errors: vs the lab (comparison.json numbers), vs the finest run of the same case and
-    variant (:func:`errors_vs_reference`; blank for the finest itself, which is the reference),
-    and the relative error of the offshore gauge wave height, (H − H_target)/H_target with
+    variant (:func:`errors_vs_reference`; blank for the finest itself, which is the reference) —
+    or, for a case with ``variant_of``, vs that case's run at the same spacing (what the method
+    change alters) — and the relative error of the offshore gauge wave height, (H − H_target)/H_target with
     H_target = waves.height_m."""
     dsets = {id(r): _open(r.means) for r in runs}
     finest: dict[tuple[str, str], Run] = {}
@@ -521,12 +524,14 @@ def speed_accuracy_table(runs: list[Run]) -> list[dict[str, Any]]:
         key = (r.case, r.variant)
         if key not in finest or r.dx_m < finest[key].dx_m:
             finest[key] = r
+    by_case_dx = {(r.case, r.dx_m): r for r in runs}
     rows = []
     for r in runs:
         ds = dsets[id(r)]
         cost = read_benchmark(r.benchmark, r.threads)
         comp = read_comparison(r.comparison)
-        ref = finest[(r.case, r.variant)]
+        ref = by_case_dx.get((r.variant_of, r.dx_m)) if r.variant_of else None
+        ref = ref or finest[(r.case, r.variant)]
         if ref is r:
             errs = {"transect_rmse_vs_finest_m_s": math.nan, "setup_rmse_vs_finest_m": math.nan}
         else:
@@ -539,7 +544,7 @@ def speed_accuracy_table(runs: list[Run]) -> list[dict[str, Any]]:
                      "lab_transect_rmse_m_s": _first_metric(comp["metrics"], "transect"),
                      "lab_setup_rmse_m": _first_metric(comp["metrics"], "setup"),
                      "lab_metrics": json.dumps(comp["metrics"], sort_keys=True) if comp["metrics"] else "",
-                     "reference_dx_m": ref.dx_m, **errs, "offshore_gauge_x_m": gx,
+                     "reference_case": ref.case, "reference_dx_m": ref.dx_m, **errs, "offshore_gauge_x_m": gx,
                      "offshore_wave_height_m": H,
                      "wave_height_target_m": target if target is not None else math.nan,
                      "wave_height_rel_error": rel})
@@ -554,8 +559,8 @@ def _fmt(v) -> str:
 
 PANELS = (("lab_transect_rmse_m_s", "transect RMSE vs lab [m/s]", 1.0),
           ("lab_setup_rmse_m", "set-up RMSE vs lab [cm]", 100.0),
-          ("transect_rmse_vs_finest_m_s", "transect u_third RMSE vs finest dx [m/s]", 1.0),
-          ("setup_rmse_vs_finest_m", "set-up RMSE vs finest dx [cm]", 100.0),
+          ("transect_rmse_vs_finest_m_s", "transect u_third RMSE vs finest dx or baseline [m/s]", 1.0),
+          ("setup_rmse_vs_finest_m", "set-up RMSE vs finest dx or baseline [cm]", 100.0),
           ("wave_height_rel_error", "offshore wave height error (H − H_target)/H_target [%]", 100.0))
 
 

@@ -61,6 +61,15 @@ properties:
           type: number
           minimum: 0.0
           maximum: 20.0
+        variant:
+          description: >-
+            Label of a method variant in the speed-accuracy study (free text; "baseline" when absent).
+          type: string
+        variant_of:
+          description: >-
+            The case this one is a method variant of (same scene, other numerics): the study measures
+            the variant's errors against that case's run at the same particle spacing.
+          type: string
         overrides:
           description: >-
             Per-case overrides of the global sections, deep-merged over them.  The merged sections
