@@ -1,7 +1,7 @@
 # First-look overlay: snakemake --cores 2 --configfile config/quick.yaml
 # A 2D (x-z) test 3* run along the bar centreline at dx = 0.04 m for 15 s (10 waves), averaged
-# over the last 4 periods after a 6-period spin-up.  Measured: the 2D bar line at dx = 0.04 m runs
-# 60-100 steps/s (dt 4.7e-4 s), so 15.5 s is ~33 000 steps: 6-10 min for the simulation.
+# over the last 4 periods after a 6-period spin-up.  Measured: the whole chain took 3 min 36 s with
+# --cores 1 from a fresh clone (2026-12-12), about 33 000 steps at dt 4.7e-4 s.
 run_cases: [quick]
 
 cases:

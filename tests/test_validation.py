@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from surfsph.sph import runner
+from surfsph.sph import geometry, runner
 from surfsph.stability import _Gauges, build_flume
 
 pytestmark = pytest.mark.usefixtures("single_thread")
@@ -235,3 +235,57 @@ def test_piston_flume_biesel(physics, record_property):
     the end-wall reflection misses the window 11.5-14.5 s.  ≈ 40 000 particles: hours on 2 cores."""
     r = run_flume(physics, 0.02, np.arange(1.5, 14.01, 0.5), (11.5, 14.5), flat_length_m=24.0)
     _flume_check(r, 0.1, 0.05, 0.02, record_property)
+
+
+# --------------------------------------------------------------------------- (d) Poiseuille balance
+def _lattice_viscous_factor(h_over_dx: float) -> float:
+    """Σ_b V_b F(r) r² z_b² / (r² + η²) · (−1) on a unit 2D lattice (dx = 1): the factor by which the
+    Morris laminar operator reproduces ν ∂²u/∂z² for a quadratic u(z) at an interior particle
+    (continuum value 1; the lattice moment of Wendland C2 and the η² = 0.01 h² regularisation set it)."""
+    h = h_over_dx
+    n = int(2 * h) + 2
+    i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij")
+    x, z = i.ravel().astype(float), j.ravel().astype(float)
+    r2 = x * x + z * z
+    keep = (r2 > 0) & (r2 < 4 * h * h)
+    r = np.sqrt(r2[keep])
+    alpha = 7.0 / (4.0 * math.pi * h * h)
+    f = -5.0 * alpha / (h * h) * (1.0 - 0.5 * r / h) ** 3
+    return float(-np.sum(f * r2[keep] * z[keep] ** 2 / (r2[keep] + 0.01 * h * h)))
+
+
+@pytest.mark.parametrize("h_over_dx", [1.3, 1.5])
+def test_poiseuille_profile_balances_the_body_force(physics, h_over_dx, record_property):
+    """Steady plane Poiseuille flow u(z) = F z (L − z)/(2ν) (methods.md §13) is a fixed point of the
+    momentum equation when the laminar term gives ν ∂²u/∂z² = −F.  With ρ = ρ0 (P = 0), g = 0, no SPS,
+    the interior acceleration (particles 2h from the lattice edges) must equal F × the lattice factor
+    of the Morris operator computed independently above, to round-off, at every dx; and that factor
+    must be within 4 % (h = 1.3 dx) / 2 % (h = 1.5 dx) of the continuum value 1 (measured 0.963 and
+    0.985: Wendland C2's discrete second moment at h/dx = 1.3 plus the 1 % of the η² regularisation).
+    The steady SPS profile is therefore u_exact / factor.  (Plates are not modelled: the
+    Monaghan–Kajtar wall is free-slip, so the wall-bounded transient of Morris et al. 1997 does not
+    apply to this boundary model.)"""
+    from surfsph.sph.solver import Simulation, SolverSettings
+
+    physics["sps"]["enabled"] = False
+    physics["smoothing_length_ratio"] = h_over_dx
+    factor = _lattice_viscous_factor(h_over_dx)
+    assert abs(factor - 1.0) < (0.04 if h_over_dx == 1.3 else 0.02)
+    for dx in (0.02, 0.01):
+        L = W = 0.4
+        s = SolverSettings.from_config(physics, 2, dx, depth_m=L, fall_height_m=L, still_water_level_m=L)
+        s.gravity_m_s2 = 0.0
+        force = 1e-4  # m/s², u_max = F L²/(8ν) = 2 m/s for ν = 1e-6
+        pts = geometry.fill_fluid(dx, (0.0, W), L)
+        vel = np.zeros_like(pts)
+        vel[:, 0] = force / (2 * s.laminar_viscosity_m2_s) * pts[:, 1] * (L - pts[:, 1])
+        rho = np.full(len(pts), s.reference_density_kg_m3)
+        sim = Simulation(s, pts, vel, rho, rho * dx**2, np.zeros((0, 2)), [-0.1, -0.1], [W + 0.1, L + 0.1])
+        sim.evaluate(sim.pos, sim.vel, sim.rho)
+        x, z = sim.pos[:, 0], sim.pos[:, 1]
+        edge = 2 * s.smoothing_length_m + 0.5 * dx
+        inner = (x > edge) & (x < W - edge) & (z > edge) & (z < L - edge)
+        ratio = -sim.acc[inner, 0] / force
+        _report(record_property, **{f"factor_dx{dx}": float(ratio.mean())})
+        np.testing.assert_allclose(ratio, factor, rtol=1e-9)
+        assert np.max(np.abs(sim.acc[inner, 1])) < 1e-9 * force
