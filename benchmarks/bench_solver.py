@@ -20,7 +20,9 @@ and each phase on its own:
                     interactions run once with the boundary lists emptied);
   sps               the SPS pre-pass (0 when lagged: it is inside the forces);
   integration       predictor + corrector; other = the rest of the measured step (checks, dt, moving
-                    boundary, Shepard filter every 20 steps).
+                    boundary, Shepard filter every 20 steps);
+  probes            (scenes) one sample of the configured probe layout (sim.sample_now), reported
+                    per node, as a share of one step, and scaled to 10^5 nodes.
 Keys: case, dim, n_fluid, n_boundary, threads, dtype, integrator, physics, walls, sps_coupling,
 particle_steps_per_s, force_evaluations_per_s (fluid particles × force evaluations / s over whole
 steps), pair_interactions_per_s (listed fluid–fluid + fluid–boundary pairs × evaluations / s),
@@ -96,15 +98,25 @@ def build_dambreak(dim: int, n_target: int, physics: dict):
     return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes))
 
 
-def build_scene(dx: float, physics: dict):
-    """The test-3 scene of config/config.yaml at spacing dx, with this physics section."""
+def build_scene(dx: float, physics: dict, probe_dir: str):
+    """The test-3 scene of config/config.yaml at spacing dx, with this physics section, and its
+    configured probe layout attached (samples go to ``probe_dir``; none is flushed while timing)."""
     from surfsph.config import case_config, load_config
+    from surfsph.probes import ProbeSampler, build_layout
     from surfsph.scene import build_scene as scene_builder
 
     cfg = load_config([ROOT / "config" / "config.yaml"])
     case = case_config(cfg, "test3")
     case["physics"] = physics
-    return scene_builder(case, dx).simulation
+    sample_interval = case["waves"]["period_s"] / case["run"]["probe_samples_per_period"]
+    scene = scene_builder(case, dx, sample_interval_s=sample_interval)
+    sim = scene.simulation
+    layout = build_layout(case, dx, scene.bed_fn, scene.still_water_level_m)
+    sampler = ProbeSampler(layout, sim.grid, sim.settings.smoothing_length_m, probe_dir, 64,
+                           case["averaging"]["wet_threshold"])
+    sim.add_sampler(sampler)
+    sim.sample_interval_s = None  # timed separately below, not inside the steps
+    return sim, int(layout.n_nodes)
 
 
 def _timed(fn, reps):
@@ -129,11 +141,13 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
     del tiny
     rss0 = _rss_mb()
     t_build = time.perf_counter()
+    n_nodes = 0
     if case == "dambreak3d":
         sim = build_dambreak(3, int(size), physics)
         label = f"dambreak3d_{int(size)}"
     else:
-        sim = build_scene(float(size), physics)
+        import tempfile
+        sim, n_nodes = build_scene(float(size), physics, tempfile.mkdtemp(prefix="bench_probes_"))
         label = f"test3_dx{size:g}"
     t_build = time.perf_counter() - t_build
     n = sim.n_fluid
@@ -197,6 +211,13 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
                   "forces_fluid_boundary": evaluations * max(t_forces - t_ff, 0.0),
                   "sps": evaluations * t_sps, "integration": t_int}
         phases["other"] = max(per_step - sum(phases.values()), 0.0)
+        probe = {}
+        if n_nodes:
+            t_sample = _timed(sim.sample_now, reps)
+            probe = {"probe_nodes": n_nodes, "probe_sample_s": t_sample,
+                     "probe_sample_share_of_step": t_sample / per_step,
+                     "probe_ns_per_node": t_sample / n_nodes * 1e9,
+                     "probe_share_of_step_at_1e5_nodes": t_sample / n_nodes * 1e5 / per_step}
         pairs = float(sim.ff_start[-1] + sim.fb_start[-1] + sim.mb_start[-1])
         line = {
             "case": label, "dim": s.dim, "n_fluid": n,
@@ -211,7 +232,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
                                         "boundary": float((sim.fb_start[-1] + sim.mb_start[-1]) / n)},
             "phase_share": {k: round(v / per_step, 4) for k, v in phases.items()},
             "phase_ns_per_particle_step": {k: round(v / n * 1e9, 1) for k, v in phases.items()},
-            "step_s": per_step, "build_s": round(t_build, 2), "dt_s": sim._last_dt,
+            "step_s": per_step, "build_s": round(t_build, 2), "dt_s": sim._last_dt, **probe,
         }
         per_thread[threads] = per_step
         lines.append(line)
