@@ -43,8 +43,16 @@ def test_shipped_configs_validate(files):
 
 def test_ci_overlay_settings():
     cfg = load_config([CONFIG, CI])
-    assert cfg["run_cases"] == ["ci"]
+    assert cfg["run_cases"] == ["ci", "ci_fast"]
     ci = case_config(cfg, "ci")
+    # ci_fast: the same scene and sampling with the speed options, measured against ci
+    fast = case_config(cfg, "ci_fast")
+    assert fast["variant_of"] == "ci" and fast["variant"] == "fast"
+    assert (fast["physics"]["boundary_model"], fast["physics"]["sps"]["coupling"],
+            fast["physics"]["integrator"]) == ("analytic", "lagged", "verlet")
+    assert ci["physics"]["boundary_model"] == "particles" and ci["physics"]["integrator"] == "predictor_corrector"
+    for section in ("run", "averaging", "probes", "geometry", "waves"):
+        assert fast[section] == ci[section], section
     assert ci["particle_spacings_m"] == [0.1] and ci["dimensions"] == 3
     assert ci["run"]["duration_s"] == pytest.approx(2 * ci["waves"]["period_s"])
     assert ci["averaging"]["primary_window"] == "last1"
