@@ -4,6 +4,8 @@ one; a corrupt, truncated or mismatched checkpoint is refused with a DataError n
 from __future__ import annotations
 
 import math
+import os
+import signal
 
 import numpy as np
 import pytest
@@ -156,3 +158,36 @@ def test_checkpoint_is_atomic_on_failure(tmp_path, monkeypatch):
     assert p.read_bytes() == before
     assert sorted(x.name for x in tmp_path.iterdir()) == ["c.npz"]
     assert math.isfinite(load_checkpoint(p, HASH)["x"].sum())
+
+
+class _SignalOnFirstSample:
+    """A sampler that sends SIGINT to this process when the run takes its first sample."""
+
+    def __init__(self):
+        self.sent = False
+
+    def sample(self, index, t, pos, vel, rho, p, mass, cell_start):  # noqa: ARG002
+        if not self.sent:
+            self.sent = True
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def flush(self):
+        pass
+
+
+def test_signal_without_checkpoint_stops_at_once(physics, make_dambreak):
+    """A run with nothing to checkpoint to (tests, stability sweeps) stops at a signal right away."""
+    sim = make_dambreak(physics, a_over_dx=10, sample_interval_s=1e-3)
+    sim.add_sampler(_SignalOnFirstSample())
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(sim, 0.05, progress_interval_wall_s=1e9)
+    assert sim.time_s < 0.05
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+
+
+def test_signal_with_checkpoint_stops_at_the_next_rebuild(physics, make_dambreak, tmp_path):
+    sim = make_dambreak(physics, a_over_dx=10, sample_interval_s=1e-3)
+    sim.add_sampler(_SignalOnFirstSample())
+    assert not runner.run(sim, 0.05, checkpoint_path=tmp_path / "c.npz", config_hash=HASH,
+                          progress_interval_wall_s=1e9)
+    assert sim.stop_reason == "SIGINT" and (tmp_path / "c.npz").exists() and sim.time_s < 0.05

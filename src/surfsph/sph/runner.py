@@ -93,12 +93,14 @@ def run(sim: Simulation, t_end_s: float, *, checkpoint_path=None, config_hash: s
     ``stop_after_wall_s`` / ``stop_at_step`` end the call early (after a checkpoint) — used by tests
     and by batch systems with wall-time limits.  SIGTERM and SIGINT (a batch system's time limit,
     Ctrl-C) do the same at the next neighbour rebuild (at most ~10 steps later): the run checkpoints,
-    flushes its samples and returns False with ``sim.stop_reason`` set.
+    flushes its samples and returns False with ``sim.stop_reason`` set.  Without a checkpoint path,
+    or at a second signal, KeyboardInterrupt is raised at once.
     """
     received = []
 
     def _on_signal(signum, frame):  # noqa: ARG001
-        if received:  # a second signal: stop at once, the last checkpoint stays valid
+        if received or not checkpoint_path:
+            # a second signal, or nothing to checkpoint to: stop at once (the last checkpoint stays valid)
             raise KeyboardInterrupt
         received.append(signal.Signals(signum).name)
         log.warning("%s received: checkpointing at the next neighbour rebuild, then stopping", received[0])
