@@ -179,10 +179,11 @@ def test_signal_without_checkpoint_stops_at_once(physics, make_dambreak):
     """A run with nothing to checkpoint to (tests, stability sweeps) stops at a signal right away."""
     sim = make_dambreak(physics, a_over_dx=10, sample_interval_s=1e-3)
     sim.add_sampler(_SignalOnFirstSample())
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     with pytest.raises(KeyboardInterrupt):
         runner.run(sim, 0.05, progress_interval_wall_s=1e9)
     assert sim.time_s < 0.05
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before  # handlers restored
 
 
 def test_signal_with_checkpoint_stops_at_the_next_rebuild(physics, make_dambreak, tmp_path):
