@@ -128,9 +128,8 @@ def _timed(fn, reps):
 
 def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int) -> list[dict]:
     import numba
-    import numpy as np
 
-    from surfsph.sph import forces, integrate, kernels
+    from surfsph.sph import integrate
 
     physics = _physics(variant, walls, coupling)
     numba.set_num_threads(1)
@@ -152,16 +151,12 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
     t_build = time.perf_counter() - t_build
     n = sim.n_fluid
     s = sim.settings
-    h = s.smoothing_length_m
-    alpha = kernels.wendland_normalisation(h, s.dim)
     t_end = 1e9
     for _ in range(2):  # warm-up (sizes the work arrays; leaves the lists fresh)
         sim.begin_step()
         sim.advance(t_end)
     lines = []
     per_thread = {}
-    empty_start = np.zeros(n + 1, dtype=np.int64)
-    empty_index = np.zeros(0, dtype=np.int32)
     for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
         numba.set_num_threads(threads)
         sim.begin_step()
@@ -173,26 +168,9 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         per_step = (time.perf_counter() - t0) / steps
         reps = max(2, steps // 2)
         lagged = s.sps_coupling == "lagged"
-        w = sim.walls
-        planes = sim._current_planes() if sim.analytic_walls else sim._no_planes
-        bed = w.bed_heights if sim.analytic_walls else sim._no_bed
 
         def forces_pass(boundary=True):
-            forces.pack_state(sim.pos, sim.vel, sim.rho, sim.mass, sim.tau, s.reference_density_kg_m3,
-                              s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent, s.sps_enabled,
-                              sim.record, sim.pressure)
-            fb = (sim.fb_start, sim.fb_index) if boundary else (empty_start, empty_index)
-            mb = (sim.mb_start, sim.mb_index) if boundary else (empty_start, empty_index)
-            forces.interactions(sim.record, s.dim, sim.ff_start, sim.ff_index, sim.fixed_pos, *fb,
-                                sim.moving_pos, *mb, planes if boundary else sim._no_planes,
-                                bed if boundary else sim._no_bed, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
-                                sim.wall_table if boundary else np.zeros(1), sim.wall_step,
-                                h, alpha, s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
-                                s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled, lagged,
-                                s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m,
-                                s.artificial_viscosity_alpha, s.delta_sph_coefficient, s.gravity_m_s2,
-                                s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
-                                s.boundary_depth_floor_m, sim.acc, sim.drho, sim.max_mu, sim.tau, sim.nu_t)
+            sim.force_pass(sim.pos, sim.vel, sim.rho, include_boundaries=boundary)
 
         pos, vel, rho = sim.pos.copy(), sim.vel.copy(), sim.rho.copy()
 

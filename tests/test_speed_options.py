@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from surfsph.sph import forces, geometry, kernels
+from surfsph.sph import forces, geometry
 from surfsph.sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
 from surfsph.sph import runner
 

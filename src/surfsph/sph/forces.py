@@ -38,6 +38,33 @@ def equation_of_state(density, reference_density, stiffness_b, gamma, pressure):
         pressure[i] = stiffness_b * ((density[i] / reference_density) ** gamma - 1.0)
 
 
+@njit(cache=True, inline="always")
+def _store_sps_stress(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, density, dim, cs_delta2, ci_delta2,
+                      a, stress_over_rho2, eddy_viscosity):
+    """From the velocity gradient g_ij = ∂u_i/∂x_j of particle a, write τ/ρ² and ν_t (methods.md §5):
+    S_ij = ½(g_ij + g_ji), |S| = (2 S_ij S_ij)^½, ν_t = (Cs Δ)² |S|,
+    τ_ij/ρ = 2 ν_t S_ij − (2/3) ν_t S_kk δ_ij − (2/3) C_I Δ² |S|² δ_ij; in 2D the y row is 0."""
+    sxx = gxx
+    syy = gyy
+    szz = gzz
+    sxy = 0.5 * (gxy + gyx)
+    sxz = 0.5 * (gxz + gzx)
+    syz = 0.5 * (gyz + gzy)
+    s2 = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
+    smag = math.sqrt(2.0 * s2)
+    nu_t = cs_delta2 * smag
+    trace = sxx + syy + szz
+    iso = (2.0 / 3.0) * nu_t * trace + (2.0 / 3.0) * ci_delta2 * smag * smag
+    inv_rho = 1.0 / density
+    stress_over_rho2[a, XX] = (2.0 * nu_t * sxx - iso) * inv_rho
+    stress_over_rho2[a, YY] = (2.0 * nu_t * syy - iso) * inv_rho if dim == 3 else 0.0
+    stress_over_rho2[a, ZZ] = (2.0 * nu_t * szz - iso) * inv_rho
+    stress_over_rho2[a, XY] = 2.0 * nu_t * sxy * inv_rho
+    stress_over_rho2[a, XZ] = 2.0 * nu_t * sxz * inv_rho
+    stress_over_rho2[a, YZ] = 2.0 * nu_t * syz * inv_rho
+    eddy_viscosity[a] = nu_t
+
+
 @njit(cache=True, parallel=True)
 def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, smoothing_length,
                normalisation, smagorinsky_constant, isotropic_constant, filter_width, stress_over_rho2,
@@ -82,25 +109,8 @@ def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, s
             gzx += dw * rx
             gzy += dw * ry
             gzz += dw * rz
-        sxx = gxx
-        syy = gyy
-        szz = gzz
-        sxy = 0.5 * (gxy + gyx)
-        sxz = 0.5 * (gxz + gzx)
-        syz = 0.5 * (gyz + gzy)
-        s2 = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
-        smag = math.sqrt(2.0 * s2)
-        nu_t = cs_delta2 * smag
-        trace = sxx + syy + szz
-        iso = (2.0 / 3.0) * nu_t * trace + (2.0 / 3.0) * ci_delta2 * smag * smag
-        inv_rho = 1.0 / densities[a]
-        stress_over_rho2[a, XX] = (2.0 * nu_t * sxx - iso) * inv_rho
-        stress_over_rho2[a, YY] = (2.0 * nu_t * syy - iso) * inv_rho if dim == 3 else 0.0
-        stress_over_rho2[a, ZZ] = (2.0 * nu_t * szz - iso) * inv_rho
-        stress_over_rho2[a, XY] = 2.0 * nu_t * sxy * inv_rho
-        stress_over_rho2[a, XZ] = 2.0 * nu_t * sxz * inv_rho
-        stress_over_rho2[a, YZ] = 2.0 * nu_t * syz * inv_rho
-        eddy_viscosity[a] = nu_t
+        _store_sps_stress(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, densities[a], dim, cs_delta2,
+                          ci_delta2, a, stress_over_rho2, eddy_viscosity)
 
 
 # columns of the packed per-particle record (see pack_state)
@@ -441,26 +451,8 @@ def interactions(record, dim, nbr_start, nbr_index,
         density_rate[a] = drho
         max_mu[a] = mu_max
         if gather_grad:
-            # rows (x, y, z): in 2D y ≡ 0, so the y row and column vanish as in sps_stress
-            sxx = gxx
-            syy = gyy
-            szz = gzz
-            sxy = 0.5 * (gxy + gyx)
-            sxz = 0.5 * (gxz + gzx)
-            syz = 0.5 * (gyz + gzy)
-            s2 = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
-            smag = math.sqrt(2.0 * s2)
-            nu_t = cs_delta2 * smag
-            trace = sxx + syy + szz
-            iso = (2.0 / 3.0) * nu_t * trace + (2.0 / 3.0) * ci_delta2 * smag * smag
-            inv_rho = 1.0 / rho_a
-            stress_over_rho2_out[a, XX] = (2.0 * nu_t * sxx - iso) * inv_rho
-            stress_over_rho2_out[a, YY] = (2.0 * nu_t * syy - iso) * inv_rho if dim == 3 else 0.0
-            stress_over_rho2_out[a, ZZ] = (2.0 * nu_t * szz - iso) * inv_rho
-            stress_over_rho2_out[a, XY] = 2.0 * nu_t * sxy * inv_rho
-            stress_over_rho2_out[a, XZ] = 2.0 * nu_t * sxz * inv_rho
-            stress_over_rho2_out[a, YZ] = 2.0 * nu_t * syz * inv_rho
-            eddy_viscosity_out[a] = nu_t
+            _store_sps_stress(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, rho_a, dim, cs_delta2, ci_delta2,
+                              a, stress_over_rho2_out, eddy_viscosity_out)
 
 
 @njit(cache=True, parallel=True)

@@ -215,6 +215,7 @@ class Simulation:
         self.record = np.zeros((n, forces.RECORD_WIDTH))
         self._no_planes = np.zeros((0, 2 * d))
         self._no_bed = np.zeros((1, 1))
+        self._no_table = np.zeros(1)
         self._pos_half = np.empty((n, d))
         self._vel_half = np.empty((n, d))
         self._rho_half = np.empty(n)
@@ -296,29 +297,38 @@ class Simulation:
         reference); "lagged" uses τ summed during the previous evaluation's force pass.
         """
         s = self.settings
-        h = s.smoothing_length_m
-        alpha = kernels.wendland_normalisation(h, s.dim)
-        lagged = s.sps_coupling == "lagged"
-        if s.sps_enabled and not lagged:
+        if s.sps_enabled and s.sps_coupling != "lagged":
             self._sps_prepass(pos, vel, rho)
+        self.force_pass(pos, vel, rho)
+
+    def force_pass(self, pos, vel, rho, *, include_boundaries: bool = True) -> None:
+        """pack_state + interactions (one neighbour pass) for (pos, vel, rho) with the current τ.
+
+        ``include_boundaries=False`` leaves out every wall force (boundary particles and analytic
+        walls): the benchmark's fluid–fluid share."""
+        s = self.settings
+        h = s.smoothing_length_m
         forces.pack_state(pos, vel, rho, self.mass, self.tau, s.reference_density_kg_m3,
                           s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent, s.sps_enabled,
                           self.record, self.pressure)
-        if self.analytic_walls:
-            planes, bed = self._current_planes(), self.walls.bed_heights
+        if self.analytic_walls and include_boundaries:
+            planes, bed, table = self._current_planes(), self.walls.bed_heights, self.wall_table
         else:
-            planes, bed = self._no_planes, self._no_bed
+            planes, bed, table = self._no_planes, self._no_bed, self._no_table
+        if include_boundaries:
+            fb = (self.fb_start, self.fb_index)
+            mb = (self.mb_start, self.mb_index)
+        else:
+            fb = mb = (np.zeros(self.n_fluid + 1, dtype=np.int64), np.zeros(0, dtype=np.int32))
         w = self.walls
-        forces.interactions(self.record, s.dim, self.ff_start, self.ff_index,
-                            self.fixed_pos, self.fb_start, self.fb_index,
-                            self.moving_pos, self.mb_start, self.mb_index,
-                            planes, bed, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
-                            self.wall_table, self.wall_step,
-                            h, alpha, s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
-                            s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled, lagged,
-                            s.smagorinsky_constant, s.isotropic_constant, s.particle_spacing_m,
-                            s.artificial_viscosity_alpha, s.delta_sph_coefficient, s.gravity_m_s2,
-                            s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
+        forces.interactions(self.record, s.dim, self.ff_start, self.ff_index, self.fixed_pos, *fb,
+                            self.moving_pos, *mb, planes, bed, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
+                            table, self.wall_step, h, kernels.wendland_normalisation(h, s.dim),
+                            s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
+                            s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled,
+                            s.sps_coupling == "lagged", s.smagorinsky_constant, s.isotropic_constant,
+                            s.particle_spacing_m, s.artificial_viscosity_alpha, s.delta_sph_coefficient,
+                            s.gravity_m_s2, s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
                             s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t)
 
     def _cfl_dt(self) -> float:
