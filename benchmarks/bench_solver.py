@@ -24,8 +24,10 @@ and each phase on its own:
   probes            (scenes) one sample of the configured probe layout (sim.sample_now), reported
                     per node, as a share of one step, and scaled to 10^5 nodes.
 Keys: case, dim, n_fluid, n_boundary, threads, dtype, integrator, physics, walls, sps_coupling,
-particle_steps_per_s, force_evaluations_per_s (fluid particles × force evaluations / s over whole
-steps), pair_interactions_per_s (listed fluid–fluid + fluid–boundary pairs × evaluations / s),
+pair_symmetry, particle_steps_per_s, force_evaluations_per_s (fluid particles × force evaluations / s over whole
+steps), pair_interactions_per_s (ordered fluid–fluid pairs, i.e. each particle's neighbours inside
+2h + skin, + fluid–boundary pairs, × evaluations / s), pair_evaluations_per_s (pairs computed: with
+pair symmetry each fluid pair once for both particles),
 ns_per_particle_step, bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid),
 neighbours_per_particle, phase_share (of one step), phase_ns_per_particle_step, and
 speedup_2_over_1_threads (same process, same state) on the 2-thread line.
@@ -126,12 +128,14 @@ def _timed(fn, reps):
     return (time.perf_counter() - t0) / reps
 
 
-def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int) -> list[dict]:
+def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int,
+           pair_symmetry: bool = True) -> list[dict]:
     import numba
 
     from surfsph.sph import integrate
 
     physics = _physics(variant, walls, coupling)
+    physics["pair_symmetry"] = pair_symmetry
     numba.set_num_threads(1)
     tiny = build_dambreak(3, 300, physics)  # load every compiled kernel first: RSS baseline excludes code
     for _ in range(2):
@@ -196,17 +200,22 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
                      "probe_sample_share_of_step": t_sample / per_step,
                      "probe_ns_per_node": t_sample / n_nodes * 1e9,
                      "probe_share_of_step_at_1e5_nodes": t_sample / n_nodes * 1e5 / per_step}
-        pairs = float(sim.ff_start[-1] + sim.fb_start[-1] + sim.mb_start[-1])
+        # ordered fluid–fluid pairs (a half list holds each once, for both particles) + boundary pairs
+        ff_ordered = float(sim.ff_start[-1]) * (2.0 if s.pair_symmetry else 1.0)
+        pairs = ff_ordered + float(sim.fb_start[-1] + sim.mb_start[-1])
         line = {
             "case": label, "dim": s.dim, "n_fluid": n,
             "n_boundary": int(sim.fixed_pos.shape[0] + sim.moving_pos.shape[0]),
             "threads": threads, "dtype": "float64", "integrator": s.integrator, "physics": variant,
             "walls": walls, "sps_coupling": coupling if s.sps_enabled else None,
+            "pair_symmetry": bool(s.pair_symmetry),
             "particle_steps_per_s": n / per_step,
             "force_evaluations_per_s": n * evaluations / per_step,
             "pair_interactions_per_s": pairs * evaluations / per_step,
             "ns_per_particle_step": per_step / n * 1e9,
-            "neighbours_per_particle": {"fluid": float(sim.ff_start[-1] / n),
+            "pair_evaluations_per_s": (float(sim.ff_start[-1]) + float(sim.fb_start[-1] + sim.mb_start[-1]))
+            * evaluations / per_step,
+            "neighbours_per_particle": {"fluid": ff_ordered / n,
                                         "boundary": float((sim.fb_start[-1] + sim.mb_start[-1]) / n)},
             "phase_share": {k: round(v / per_step, 4) for k, v in phases.items()},
             "phase_ns_per_particle_step": {k: round(v / n * 1e9, 1) for k, v in phases.items()},
@@ -234,11 +243,14 @@ def main():
     ap.add_argument("--large-variants", nargs="*", default=["av:particles", "sps:analytic"],
                     help="variants run at sizes above 500 000 and on scenes finer than 0.03 m "
                          "(physics:walls; default av:particles sps:analytic) — the others only below")
-    ap.add_argument("--worker", nargs=6, help=argparse.SUPPRESS)
+    ap.add_argument("--pair-symmetry", nargs="*", choices=["on", "off"], default=["on"],
+                    help="half neighbour lists with each pair added to both particles (on, the default "
+                         "config) and/or full lists gathered per particle (off); both: same jobs twice")
+    ap.add_argument("--worker", nargs=7, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        case, size, variant, walls, coupling, steps = args.worker
-        for line in worker(case, float(size), variant, walls, coupling, int(steps)):
+        case, size, variant, walls, coupling, steps, symmetry = args.worker
+        for line in worker(case, float(size), variant, walls, coupling, int(steps), symmetry == "on"):
             print(json.dumps(line))
         return
     variants = [("av", "particles", "prepass"), ("av", "analytic", "prepass"),
@@ -249,13 +261,14 @@ def main():
              for w, c in (("particles", "prepass"), ("analytic", "lagged")) if dx >= 0.03 or ("sps", w) in large]
     if args.quick:
         jobs = [("dambreak3d", 20_000, *v) for v in variants]
+    jobs = [(*job, sym) for job in jobs for sym in args.pair_symmetry]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
     failed = 0
-    for case, size, variant, walls, coupling in jobs:
+    for case, size, variant, walls, coupling, symmetry in jobs:
         steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
         proc = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
-                               str(steps)], capture_output=True, text=True, env=env)
+                               str(steps), symmetry], capture_output=True, text=True, env=env)
         if proc.returncode:
             failed += 1
             print(json.dumps({"case": case, "size": size, "physics": variant, "walls": walls,

@@ -272,6 +272,39 @@ def test_neighbour_list_vs_brute_force(dim, same):
             assert set(listed.tolist()) == set(np.flatnonzero(hit[a]).tolist())
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_half_list_and_blocks(dim):
+    """Half list (pair symmetry): each pair within the radius exactly once, under its lower index, in
+    increasing order; and the two-colour blocks keep the writes of same-colour blocks apart:
+    block k writes to [start_k, reach_k) and reach_k <= start_(k+2) (neighbours.symmetric_blocks)."""
+    rng = np.random.default_rng(40 + dim)
+    upper = np.array([0.6, 0.4, 0.3][:dim])
+    radius = 0.0572
+    grid = cells.CellGrid.covering(np.zeros(dim), upper, radius)
+    pts = rng.uniform(0, upper, (1500 if dim == 2 else 2500, dim))
+    order, start_c = cells.sort_points(pts, grid)
+    pts = np.ascontiguousarray(pts[order])
+    hit = np.triu(_brute_pairs(pts, pts, radius, True))
+    for capacity, chunk in ((None, 65536), (2, 97)):
+        start, index = neighbours.build_list(pts, pts, start_c, grid.origin_m, grid.cell_size_m, grid.shape,
+                                             radius, True, capacity=capacity, chunk=chunk, half=True)
+        assert start[-1] == hit.sum()
+        for a in range(pts.shape[0]):
+            listed = index[start[a]:start[a + 1]]
+            assert np.all(np.diff(listed) > 0) and (listed.size == 0 or listed[0] > a)
+            assert set(listed.tolist()) == set(np.flatnonzero(hit[a]).tolist())
+    for min_block in (1, 16, 200):
+        blocks = neighbours.symmetric_blocks(start, index, min_block, True)
+        assert blocks[0] == 0 and blocks[-1] == pts.shape[0] and np.all(np.diff(blocks) > 0)
+        reach = [max([blocks[k + 1]] + [int(index[start[a + 1] - 1]) + 1 for a in range(blocks[k], blocks[k + 1])
+                                        if start[a + 1] > start[a]]) for k in range(blocks.size - 1)]
+        for k in range(blocks.size - 3):
+            assert reach[k] <= blocks[k + 2]
+    with pytest.raises(ValueError, match="half list"):
+        neighbours.build_list(pts, pts[:10], start_c, grid.origin_m, grid.cell_size_m, grid.shape, radius,
+                              False, half=True)
+
+
 def test_max_displacement():
     rng = np.random.default_rng(3)
     a = rng.normal(size=(500, 3))

@@ -12,12 +12,15 @@ import pytest
 pytestmark = pytest.mark.usefixtures("single_thread")
 
 
-def _missing_pairs(points, others, start, index, radius, same):
-    """Pairs (a, j) with |x_a − x_j| < radius that are absent from the list of a."""
+def _missing_pairs(points, others, start, index, radius, same, half=False):
+    """Pairs (a, j) with |x_a − x_j| < radius that are absent from the list of a (from the list of
+    min(a, j) for a half list, which holds each pair once)."""
     d2 = ((points[:, None, :] - others[None, :, :]) ** 2).sum(-1)
     hit = d2 < radius * radius
     if same:
         np.fill_diagonal(hit, False)
+    if half:
+        hit = np.triu(hit)
     missing = 0
     for a in np.flatnonzero(hit.any(axis=1)):
         listed = set(index[start[a]:start[a + 1]].tolist())
@@ -27,7 +30,8 @@ def _missing_pairs(points, others, start, index, radius, same):
 
 def _check_lists(sim, positions):
     support = sim.settings.support_radius_m
-    m_ff = _missing_pairs(positions, positions, sim.ff_start, sim.ff_index, support, True)
+    m_ff = _missing_pairs(positions, positions, sim.ff_start, sim.ff_index, support, True,
+                          half=sim.settings.pair_symmetry)
     m_fb = _missing_pairs(positions, sim.fixed_pos, sim.fb_start, sim.fb_index, support, False)
     return m_ff + m_fb
 
@@ -112,7 +116,7 @@ def test_sps_strain_of_linear_shear(physics):
     SPH velocity gradient is γ̇ within the lattice's second-moment error (measured 3 %), so ν_t ≈ (Cs dx)² γ̇."""
     from surfsph.sph import forces, geometry, kernels
     from surfsph.sph.cells import CellGrid, sort_points
-    from surfsph.sph.neighbours import build_list
+    from surfsph.sph.neighbours import build_list, symmetric_blocks
 
     dx = 0.02
     h = 1.3 * dx
@@ -120,15 +124,16 @@ def test_sps_strain_of_linear_shear(physics):
     grid = CellGrid.covering([0, 0], [0.4, 0.4], 2 * h)
     order, cs = sort_points(pos, grid)
     pos = np.ascontiguousarray(pos[order])
-    start, index = build_list(pos, pos, cs, grid.origin_m, grid.cell_size_m, grid.shape, 2 * h, True)
+    start, index = build_list(pos, pos, cs, grid.origin_m, grid.cell_size_m, grid.shape, 2 * h, True, half=True)
+    blocks = symmetric_blocks(start, index, 64, True)
     shear = 2.0
     vel = np.column_stack([shear * pos[:, 1], np.zeros(len(pos))])
     rho = np.full(len(pos), 1000.0)
     mass = rho * dx * dx
     tau = np.zeros((len(pos), 6))
     nu_t = np.zeros(len(pos))
-    forces.sps_stress(pos, vel, rho, mass, start, index, h, kernels.wendland_normalisation(h, 2), 0.12, 0.0066,
-                      dx, tau, nu_t)
+    forces.sps_stress(pos, vel, rho, mass, start, index, blocks, True, h, kernels.wendland_normalisation(h, 2),
+                      0.12, 0.0066, dx, tau, nu_t)
     centre = np.argmin(np.hypot(pos[:, 0] - 0.2, pos[:, 1] - 0.2))
     expected = (0.12 * dx) ** 2 * shear  # |S| = (2 S_ij S_ij)^½ = γ̇ for simple shear
     assert nu_t[centre] == pytest.approx(expected, rel=0.05)

@@ -138,3 +138,45 @@ def test_lagged_sps_equals_prepass_on_the_same_state(physics, make_dambreak):
     np.testing.assert_allclose(tau_lagged, sim.tau, rtol=1e-10, atol=1e-14 * np.abs(sim.tau).max())
     np.testing.assert_allclose(nu_lagged, sim.nu_t, rtol=1e-10, atol=1e-16)
     np.testing.assert_allclose(acc_lagged, sim.acc, rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("variant", ["sps_prepass", "sps_lagged_delta", "av"])
+def test_pair_symmetry_gives_the_full_list_results(physics, dim, variant):
+    """Pair symmetry (half list, each pair added to both particles with F_ba = −F_ab) against the
+    full list gathered per particle, on one disturbed state (random velocities 0.1 m/s, density
+    noise 0.1 %): accelerations, density rates, max μ, SPS τ/ρ² and ν_t and the Shepard densities
+    agree to round-off (rtol 1e-10: both sum the same terms in different orders)."""
+    physics = dict(physics, pair_symmetry=False)
+    physics["sps"] = dict(physics["sps"])
+    if variant == "av":
+        physics["sps"]["enabled"] = False
+        physics["artificial_viscosity_alpha"] = 0.05
+    elif variant == "sps_lagged_delta":
+        physics["sps"]["coupling"] = "lagged"
+        physics["delta_sph_coefficient"] = 0.1
+    rng = np.random.default_rng(7 + dim)
+    out = {}
+    for symmetric in (False, True):
+        physics["pair_symmetry"] = symmetric
+        sim = _tank(physics, dim, "analytic", width=0.2, depth=0.12)
+        sim.vel[:] = rng.normal(scale=0.1, size=sim.vel.shape) if not out else out["vel0"]
+        sim.rho *= 1.0 + (rng.normal(scale=1e-3, size=sim.rho.shape) if not out else out["drho0"])
+        if not out:
+            out["vel0"], out["drho0"] = sim.vel.copy(), sim.rho / hydrostatic_density(
+                sim.pos[:, -1], 0.12, sim.settings) - 1.0
+        sim.rebuild()
+        assert sim.ff_start[-1] * (2 if symmetric else 1) > (10 if dim == 2 else 30) * sim.n_fluid  # real lists
+        sim.evaluate(sim.pos, sim.vel, sim.rho)
+        sim.evaluate(sim.pos, sim.vel, sim.rho)  # lagged: τ of this state
+        order = np.argsort(sim.ids)
+        fields = {"acc": sim.acc, "drho": sim.drho, "max_mu": sim.max_mu, "tau": sim.tau, "nu_t": sim.nu_t}
+        res = {k: v[order].copy() for k, v in fields.items() if v.size}
+        sim.shepard()
+        res["shepard"] = sim.rho[np.argsort(sim.ids)].copy()
+        out[symmetric] = res
+    full, half = out[False], out[True]
+    for key, ref in full.items():
+        scale = np.abs(ref).max()
+        assert scale > 0.0, key
+        np.testing.assert_allclose(half[key], ref, rtol=1e-10, atol=1e-12 * scale, err_msg=key)

@@ -402,6 +402,14 @@ properties:
         default: 0.1
         minimum: 0.0
         maximum: 1.0
+      pair_symmetry:
+        description: >-
+          true = half neighbour lists (each fluid pair listed once) and pair-symmetric kernels that
+          add every pair to both particles (Newton's third law), in block colours so that results
+          do not depend on the thread count; false = full lists, each particle gathers its own sums
+          (the reference; same results to round-off, about twice the list memory and pair work).
+        type: boolean
+        default: true
       limits:
         description: Failure detectors (methods.md section 12).
         type: object

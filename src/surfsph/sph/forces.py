@@ -1,9 +1,12 @@
 """Particle interactions: SPS strain, momentum and continuity, boundary forces, Shepard filter.
 
 methods.md §3-6 (Monaghan 1994; Dalrymple & Rogers 2006; Monaghan & Kajtar 2009; Fourtakas et
-al. 2019).  Every kernel is a parallel loop over fluid particles a that gathers from a's Verlet
-list, so each particle's sums run in a fixed order: results are independent of the thread count
-and bitwise reproducible.  Vector components are explicit scalars (x, y, z) with y ≡ 0 in 2D,
+al. 2019).  Every neighbour kernel runs over blocks of particles (neighbours.symmetric_blocks),
+the blocks of one colour in parallel, the particles of a block in order.  With a full Verlet list
+each particle gathers its sums; with a half list (pair symmetry, b > a) each pair is evaluated
+once and added to both particles, and the block colouring keeps concurrent writes apart.  Either
+way every sum runs in a fixed order that depends on the list only: results are independent of the
+thread count and bitwise reproducible.  Vector components are explicit scalars (x, y, z) with y ≡ 0 in 2D,
 where positions are (x, z); the last column of every array is vertical.
 
 The SPS stress is computed in a pass before the forces (GPUSPH form, methods.md §5), from the
@@ -15,7 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, set_parallel_chunksize
 
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
 
@@ -39,17 +42,16 @@ def equation_of_state(density, reference_density, stiffness_b, gamma, pressure):
 
 
 @njit(cache=True, inline="always")
-def _store_sps_stress(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, density, dim, cs_delta2, ci_delta2,
-                      a, stress_over_rho2, eddy_viscosity):
-    """From the velocity gradient g_ij = ∂u_i/∂x_j of particle a, write τ/ρ² and ν_t (methods.md §5):
-    S_ij = ½(g_ij + g_ji), |S| = (2 S_ij S_ij)^½, ν_t = (Cs Δ)² |S|,
+def _finish_sps_stress(stress_over_rho2, a, density, dim, cs_delta2, ci_delta2, eddy_viscosity):
+    """Turn the strain rate S_ij summed into row a of ``stress_over_rho2`` into τ/ρ² and ν_t (methods.md §5):
+    |S| = (2 S_ij S_ij)^½, ν_t = (Cs Δ)² |S|,
     τ_ij/ρ = 2 ν_t S_ij − (2/3) ν_t S_kk δ_ij − (2/3) C_I Δ² |S|² δ_ij; in 2D the y row is 0."""
-    sxx = gxx
-    syy = gyy
-    szz = gzz
-    sxy = 0.5 * (gxy + gyx)
-    sxz = 0.5 * (gxz + gzx)
-    syz = 0.5 * (gyz + gzy)
+    sxx = stress_over_rho2[a, XX]
+    sxy = stress_over_rho2[a, XY]
+    sxz = stress_over_rho2[a, XZ]
+    syy = stress_over_rho2[a, YY]
+    syz = stress_over_rho2[a, YZ]
+    szz = stress_over_rho2[a, ZZ]
     s2 = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
     smag = math.sqrt(2.0 * s2)
     nu_t = cs_delta2 * smag
@@ -65,69 +67,150 @@ def _store_sps_stress(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, density, dim,
     eddy_viscosity[a] = nu_t
 
 
+@njit(cache=True, inline="always")
+def _add_strain(strain, i, weight, vx, vy, vz, gx, gy, gz):
+    """strain[i] += weight · sym(−v_ab ⊗ ∇_a W_ab): one pair's share of S_ij = ½(∂_j u_i + ∂_i u_j),
+    with (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j (weight = V_b for a, V_a for b)."""
+    strain[i, XX] -= weight * vx * gx
+    strain[i, YY] -= weight * vy * gy
+    strain[i, ZZ] -= weight * vz * gz
+    strain[i, XY] -= 0.5 * weight * (vx * gy + vy * gx)
+    strain[i, XZ] -= 0.5 * weight * (vx * gz + vz * gx)
+    strain[i, YZ] -= 0.5 * weight * (vy * gz + vz * gy)
+
+
+@njit(cache=True, inline="always")
+def _add_strain_sum(strain, i, sxx, sxy, sxz, syy, syz, szz):
+    """strain[i] += (sxx, sxy, sxz, syy, syz, szz): a particle's own gathered sums."""
+    strain[i, XX] += sxx
+    strain[i, XY] += sxy
+    strain[i, XZ] += sxz
+    strain[i, YY] += syy
+    strain[i, YZ] += syz
+    strain[i, ZZ] += szz
+
+
 @njit(cache=True, parallel=True)
-def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, smoothing_length,
-               normalisation, smagorinsky_constant, isotropic_constant, filter_width, stress_over_rho2,
-               eddy_viscosity):
+def _begin_pass(acceleration, density_rate, max_mu, strain, zero_strain):
+    """Zero the outputs the pair loops add to (the strain rows only when ``zero_strain``)."""
+    n, dim = acceleration.shape
+    for a in prange(n):
+        for c in range(dim):
+            acceleration[a, c] = 0.0
+        density_rate[a] = 0.0
+        max_mu[a] = 0.0
+        if zero_strain:
+            for c in range(6):
+                strain[a, c] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def _zero_rows(arr):
+    n, width = arr.shape
+    for a in prange(n):
+        for c in range(width):
+            arr[a, c] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def _finish_sps_rows(stress_over_rho2, densities, dim, cs_delta2, ci_delta2, eddy_viscosity):
+    """:func:`_finish_sps_stress` for every particle."""
+    for a in prange(stress_over_rho2.shape[0]):
+        _finish_sps_stress(stress_over_rho2, a, densities[a], dim, cs_delta2, ci_delta2, eddy_viscosity)
+
+
+def _by_colour(block_kernel, args):
+    """Run ``block_kernel(colour, *args)`` for the even blocks, then the odd ones.
+
+    Blocks differ in cost (free surface, walls), so each thread takes one block at a time
+    (Numba's dynamic chunk size 1, set for these two calls only)."""
+    previous = set_parallel_chunksize(1)
+    try:
+        block_kernel(0, *args)
+        block_kernel(1, *args)
+    finally:
+        set_parallel_chunksize(previous)
+
+
+@njit(cache=True, parallel=True)
+def _sps_blocks(colour, positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
+                symmetric, smoothing_length, normalisation, strain):
+    """Strain-rate sums of :func:`sps_stress` for the blocks of one colour."""
+    dim = positions.shape[1]
+    h = smoothing_length
+    support2 = 4.0 * h * h
+    n_blocks = block_start.size - 1
+    for jb in prange((n_blocks - colour + 1) // 2):
+        blk = 2 * jb + colour
+        for a in range(block_start[blk], block_start[blk + 1]):
+            xa, ya, za = _components(positions, a, dim)
+            ua, va, wa = _components(velocities, a, dim)
+            vol_a = masses[a] / densities[a]
+            sxx = syy = szz = sxy = sxz = syz = 0.0
+            for k in range(nbr_start[a], nbr_start[a + 1]):
+                b = nbr_index[k]
+                xb, yb, zb = _components(positions, b, dim)
+                rx = xa - xb
+                ry = ya - yb
+                rz = za - zb
+                r2 = rx * rx + ry * ry + rz * rz
+                if r2 >= support2:
+                    continue
+                f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
+                ub, vb, wb = _components(velocities, b, dim)
+                vx = ua - ub
+                vy = va - vb
+                vz = wa - wb
+                gx = f * rx
+                gy = f * ry
+                gz = f * rz
+                vol_b = masses[b] / densities[b]
+                sxx -= vol_b * vx * gx
+                syy -= vol_b * vy * gy
+                szz -= vol_b * vz * gz
+                sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
+                sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
+                syz -= 0.5 * vol_b * (vy * gz + vz * gy)
+                if symmetric:
+                    _add_strain(strain, b, vol_a, vx, vy, vz, gx, gy, gz)
+            _add_strain_sum(strain, a, sxx, sxy, sxz, syy, syz, szz)
+
+
+def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, block_start, symmetric,
+               smoothing_length, normalisation, smagorinsky_constant, isotropic_constant, filter_width,
+               stress_over_rho2, eddy_viscosity):
     """Sub-particle-scale stress τ/ρ² per particle (Dalrymple & Rogers 2006, as coded in GPUSPH).
 
     (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j,  S_ij = ½(∂_j u_i + ∂_i u_j),
     |S| = (2 S_ij S_ij)^½,  ν_t = (Cs Δ)² |S|,
     τ_ij/ρ = 2 ν_t S_ij − (2/3) ν_t S_kk δ_ij − (2/3) C_I Δ² |S|² δ_ij      (methods.md §5).
     Writes ``stress_over_rho2`` (n, 6: xx xy xz yy yz zz) = (τ/ρ)/ρ and ``eddy_viscosity`` ν_t.
+    ``symmetric``: the list is a half list (b > a) and each pair is added to both particles
+    (−V_a v_ab ⊗ ∇_a W_ab to b), block colour by block colour (:func:`neighbours.symmetric_blocks`);
+    otherwise a full list, gathered.
     """
-    n, dim = positions.shape
-    h = smoothing_length
-    support2 = 4.0 * h * h
-    cs_delta2 = (smagorinsky_constant * filter_width) ** 2
-    ci_delta2 = isotropic_constant * filter_width * filter_width
-    for a in prange(n):
-        xa, ya, za = _components(positions, a, dim)
-        ua, va, wa = _components(velocities, a, dim)
-        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
-        for k in range(nbr_start[a], nbr_start[a + 1]):
-            b = nbr_index[k]
-            xb, yb, zb = _components(positions, b, dim)
-            rx = xa - xb
-            ry = ya - yb
-            rz = za - zb
-            r2 = rx * rx + ry * ry + rz * rz
-            if r2 >= support2:
-                continue
-            f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
-            ub, vb, wb = _components(velocities, b, dim)
-            vol = masses[b] / densities[b]
-            du = -(ua - ub) * vol * f
-            dv = -(va - vb) * vol * f
-            dw = -(wa - wb) * vol * f
-            gxx += du * rx
-            gxy += du * ry
-            gxz += du * rz
-            gyx += dv * rx
-            gyy += dv * ry
-            gyz += dv * rz
-            gzx += dw * rx
-            gzy += dw * ry
-            gzz += dw * rz
-        _store_sps_stress(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, densities[a], dim, cs_delta2,
-                          ci_delta2, a, stress_over_rho2, eddy_viscosity)
+    _zero_rows(stress_over_rho2)
+    _by_colour(_sps_blocks, (positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
+                             symmetric, smoothing_length, normalisation, stress_over_rho2))
+    _finish_sps_rows(stress_over_rho2, densities, positions.shape[1], (smagorinsky_constant * filter_width) ** 2,
+                     isotropic_constant * filter_width * filter_width, eddy_viscosity)
 
 
 # columns of the packed per-particle record (see pack_state)
 R_X, R_Y, R_Z, R_U, R_V, R_W, R_M, R_RHO, R_P, R_C = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
-R_TAU = 10          # τ/ρ² xx xy xz yy yz zz in columns 10..15
-RECORD_WIDTH = 16   # 16 doubles = two 64-byte cache lines per particle
+R_TAU = 10          # τ/ρ² xx xy xz yy yz zz in columns 10..15 (only when SPS is on)
+RECORD_WIDTH = 16   # with SPS: 16 doubles = two 64-byte cache lines per particle
+RECORD_WIDTH_NO_SPS = 10
 
 
 @njit(cache=True, parallel=True)
 def pack_state(positions, velocities, densities, masses, stress_over_rho2, reference_density,
-               reference_sound_speed, stiffness_b, gamma, use_sps, record, pressure):
-    """Everything a neighbour reads of particle b, in one row: x y z u v w m ρ P/ρ² c τ/ρ²(6).
+               reference_sound_speed, stiffness_b, gamma, use_sps, record):
+    """Everything a neighbour reads of particle b, in one row: x y z u v w m ρ P/ρ² c [τ/ρ²(6) with SPS].
 
     P = B[(ρ/ρ0)^γ − 1] and c = c0 (ρ/ρ0)^((γ−1)/2) (methods.md §2) are evaluated once per particle
     here instead of once per pair, and the gather in :func:`interactions` touches one contiguous
-    128-byte row per neighbour instead of six arrays.  2D positions (x, z) go to columns x, z (y = 0).
-    Also writes ``pressure``.
+    row per neighbour instead of six arrays.  2D positions (x, z) go to columns x, z (y = 0).
     """
     n, dim = positions.shape
     half_gm1 = 0.5 * (gamma - 1.0)
@@ -137,7 +220,6 @@ def pack_state(positions, velocities, densities, masses, stress_over_rho2, refer
         rho = densities[a]
         ratio = rho / reference_density
         p = stiffness_b * (ratio ** gamma - 1.0)
-        pressure[a] = p
         record[a, R_X] = xa
         record[a, R_Y] = ya
         record[a, R_Z] = za
@@ -148,8 +230,9 @@ def pack_state(positions, velocities, densities, masses, stress_over_rho2, refer
         record[a, R_RHO] = rho
         record[a, R_P] = p / (rho * rho)
         record[a, R_C] = reference_sound_speed * ratio ** half_gm1
-        for k in range(6):
-            record[a, R_TAU + k] = stress_over_rho2[a, k] if use_sps else 0.0
+        if use_sps:
+            for k in range(6):
+                record[a, R_TAU + k] = stress_over_rho2[a, k]
 
 
 def wall_force_profile(dim: int, smoothing_length_m: float, boundary_spacing_m: float,
@@ -291,7 +374,169 @@ def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_orig
 
 
 @njit(cache=True, parallel=True, fastmath={"contract", "arcp", "nsz", "reassoc"})
-def interactions(record, dim, nbr_start, nbr_index,
+def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, symmetric,
+                        fixed_boundary_positions, fixed_start, fixed_index,
+                        moving_boundary_positions, moving_start, moving_index,
+                        planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
+                        smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
+                        stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
+                        delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
+                        still_water_level, boundary_depth_floor,
+                        acceleration, density_rate, max_mu, strain_out):
+    """The pair sums of :func:`interactions` for the blocks of one colour (0 even, 1 odd)."""
+    h = smoothing_length
+    support2 = 4.0 * h * h
+    eta2 = 0.01 * h * h
+    delta_factor = 2.0 * delta_sph_coefficient * h * reference_sound_speed
+    inv_gamma = 1.0 / gamma
+    grad_scale = -5.0 * normalisation / (h * h)
+    inv_h = 1.0 / h
+    visc4 = 4.0 * laminar_viscosity
+    use_av = artificial_viscosity_alpha > 0.0
+    use_delta = delta_factor > 0.0
+    gather_grad = use_sps and sps_lagged
+    hydro_factor = reference_density * gravity / stiffness_b
+    zi = dim - 1
+    n_blocks = block_start.size - 1
+    for jb in prange((n_blocks - colour + 1) // 2):
+        blk = 2 * jb + colour
+        for a in range(block_start[blk], block_start[blk + 1]):
+            xa = record[a, R_X]
+            ya = record[a, R_Y]
+            za = record[a, R_Z]
+            ua = record[a, R_U]
+            va = record[a, R_V]
+            wa = record[a, R_W]
+            m_a = record[a, R_M]
+            rho_a = record[a, R_RHO]
+            pa_term = record[a, R_P]
+            c_a = record[a, R_C]
+            txx = txy = txz = tyy = tyz = tzz = 0.0
+            if use_sps:  # the record has no τ columns without SPS
+                txx = record[a, R_TAU + XX]
+                txy = record[a, R_TAU + XY]
+                txz = record[a, R_TAU + XZ]
+                tyy = record[a, R_TAU + YY]
+                tyz = record[a, R_TAU + YZ]
+                tzz = record[a, R_TAU + ZZ]
+            vol_a = m_a / rho_a
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            drho = 0.0
+            mu_max = 0.0
+            sxx = syy = szz = sxy = sxz = syz = 0.0
+            for k in range(nbr_start[a], nbr_start[a + 1]):
+                b = nbr_index[k]
+                rx = xa - record[b, R_X]
+                ry = ya - record[b, R_Y]
+                rz = za - record[b, R_Z]
+                r2 = rx * rx + ry * ry + rz * rz
+                if r2 >= support2:
+                    continue
+                q = math.sqrt(r2) * inv_h
+                t = 1.0 - 0.5 * q
+                f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
+                gx = f * rx
+                gy = f * ry
+                gz = f * rz
+                vx = ua - record[b, R_U]
+                vy = va - record[b, R_V]
+                vz = wa - record[b, R_W]
+                m_b = record[b, R_M]
+                rho_b = record[b, R_RHO]
+                v_dot_grad = vx * gx + vy * gy + vz * gz
+                inv_r2e = 1.0 / (r2 + eta2)
+                inv_rho_sum = 1.0 / (rho_a + rho_b)
+                p_term = pa_term + record[b, R_P]
+                r_dot_grad = rx * gx + ry * gy + rz * gz
+                visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
+                v_dot_r = vx * rx + vy * ry + vz * rz
+                mu = abs(h * v_dot_r * inv_r2e)
+                if mu > mu_max:
+                    mu_max = mu
+                if use_av and v_dot_r < 0.0:
+                    # Π_ab = −α c̄ μ_ab / ρ̄ = α c̄ |μ_ab| / ρ̄, c̄ = (c_a + c_b)/2, ρ̄ = (ρ_a + ρ_b)/2 (μ_ab < 0)
+                    p_term += artificial_viscosity_alpha * (c_a + record[b, R_C]) * mu * inv_rho_sum
+                fx = visc * vx - p_term * gx
+                fy = visc * vy - p_term * gy
+                fz = visc * vz - p_term * gz
+                if use_sps:
+                    pxx = txx + record[b, R_TAU + XX]
+                    pxy = txy + record[b, R_TAU + XY]
+                    pxz = txz + record[b, R_TAU + XZ]
+                    pyy = tyy + record[b, R_TAU + YY]
+                    pyz = tyz + record[b, R_TAU + YZ]
+                    pzz = tzz + record[b, R_TAU + ZZ]
+                    fx += pxx * gx + pxy * gy + pxz * gz
+                    fy += pxy * gx + pyy * gy + pyz * gz
+                    fz += pxz * gx + pyz * gy + pzz * gz
+                ax += m_b * fx
+                ay += m_b * fy
+                az += m_b * fz
+                drho += m_b * v_dot_grad
+                if use_delta:
+                    rho_h = reference_density * ((1.0 + hydro_factor * rz) ** inv_gamma - 1.0)
+                    # r_ba·∇_a W_ab = −r_dot_grad
+                    drho -= delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * r_dot_grad * inv_r2e
+                if gather_grad:
+                    vol_b = m_b / rho_b
+                    sxx -= vol_b * vx * gx
+                    syy -= vol_b * vy * gy
+                    szz -= vol_b * vz * gz
+                    sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
+                    sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
+                    syz -= 0.5 * vol_b * (vy * gz + vz * gy)
+                if symmetric:
+                    acceleration[b, 0] -= m_a * fx
+                    if dim == 3:
+                        acceleration[b, 1] -= m_a * fy
+                    acceleration[b, zi] -= m_a * fz
+                    db = m_a * v_dot_grad
+                    if use_delta:
+                        rho_h_ba = reference_density * ((1.0 - hydro_factor * rz) ** inv_gamma - 1.0)
+                        db -= delta_factor * vol_a * (rho_a - rho_b - rho_h_ba) * r_dot_grad * inv_r2e
+                    density_rate[b] += db
+                    if mu > max_mu[b]:
+                        max_mu[b] = mu
+                    if gather_grad:
+                        _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
+            if boundary_uniform_depth > 0.0:
+                k_over_beta = boundary_scale * boundary_uniform_depth
+            else:
+                k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
+            for k in range(fixed_start[a], fixed_start[a + 1]):
+                fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
+                                             support2, k_over_beta)
+                ax += fx
+                ay += fy
+                az += fz
+            for k in range(moving_start[a], moving_start[a + 1]):
+                fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
+                                             h, support2, k_over_beta)
+                ax += fx
+                ay += fy
+                az += fz
+            if wall_table.size > 1:
+                fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
+                                             bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
+                                             k_over_beta)
+                ax += fx
+                ay += fy
+                az += fz
+            az -= gravity
+            acceleration[a, 0] += ax
+            if dim == 3:
+                acceleration[a, 1] += ay
+            acceleration[a, zi] += az
+            density_rate[a] += drho
+            if mu_max > max_mu[a]:
+                max_mu[a] = mu_max
+            if gather_grad:
+                _add_strain_sum(strain_out, a, sxx, sxy, sxz, syy, syz, szz)
+
+
+def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
                  fixed_boundary_positions, fixed_start, fixed_index,
                  moving_boundary_positions, moving_start, moving_index,
                  planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
@@ -301,13 +546,18 @@ def interactions(record, dim, nbr_start, nbr_index,
                  delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
                  still_water_level, boundary_depth_floor,
                  acceleration, density_rate, max_mu, stress_over_rho2_out, eddy_viscosity_out):
-    """Momentum and continuity for every fluid particle (methods.md §3-4), one pass over a's list.
+    """Momentum and continuity for every fluid particle (methods.md §3-4), one pass over the pairs.
 
     dρ_a/dt = Σ_b m_b v_ab·∇_a W_ab  [+ δ-SPH: 2δ h c0 Σ_b V_b (ρ_b − ρ_a − ρ^H_ab)(r_ba·∇_a W_ab)/(r² + η²)]
-    dv_a/dt = −Σ_b m_b (P_a/ρ_a² + P_b/ρ_b²) ∇_a W_ab
-              + Σ_b m_b 4ν0 (r_ab·∇_a W_ab) v_ab / ((ρ_a + ρ_b)(r² + η²))
-              + Σ_b m_b (τ_a/ρ_a² + τ_b/ρ_b²)·∇_a W_ab   [+ Monaghan Π_ab when α > 0]
-              + Σ_k f_ak + Σ_walls (K/β) G(d) n + g,     η² = 0.01 h².
+    dv_a/dt = Σ_b m_b F_ab + Σ_k f_ak + Σ_walls (K/β) G(d) n + g, with
+    F_ab = −(P_a/ρ_a² + P_b/ρ_b² [+ Monaghan Π_ab when α > 0]) ∇_a W_ab
+           + 4ν0 (r_ab·∇_a W_ab) v_ab / ((ρ_a + ρ_b)(r² + η²)) + (τ_a/ρ_a² + τ_b/ρ_b²)·∇_a W_ab,
+    η² = 0.01 h².  F_ab = −F_ba and v_ab·∇_a W_ab = v_ba·∇_b W_ba, so with ``symmetric`` (a half
+    list, b > a) each pair is evaluated once and added to both: dv_b/dt −= m_a F_ab,
+    dρ_b/dt += m_a v_ab·∇_a W_ab (Newton's third law; the δ-SPH term of b uses ρ^H_ba).  Blocks of
+    one colour (:func:`neighbours.symmetric_blocks`) run in parallel and never write the same
+    particle, and every block runs its particles in a fixed order, so the sums are the same for
+    any thread count.  Without ``symmetric`` the list is full and each particle gathers.
     ``record`` is :func:`pack_state`'s table.  Boundary force scale K/β = boundary_scale · D with
     boundary_scale = k_MK g/β and D the scene's depth (``boundary_uniform_depth`` > 0: the seed's
     k = gD) or, when it is 0, the fluid particle's own still-water depth max(SWL − z_a, floor).
@@ -319,167 +569,72 @@ def interactions(record, dim, nbr_start, nbr_index,
     this state (formula of :func:`sps_stress`) for the *next* evaluation (one neighbour pass fewer).
     Also returns, per particle, max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) for the time step.
     """
-    n = record.shape[0]
-    h = smoothing_length
-    support2 = 4.0 * h * h
-    eta2 = 0.01 * h * h
-    delta_factor = 2.0 * delta_sph_coefficient * h * reference_sound_speed
-    inv_gamma = 1.0 / gamma
-    grad_scale = -5.0 * normalisation / (h * h)
-    inv_h = 1.0 / h
     cs_delta2 = (smagorinsky_constant * filter_width) ** 2
     ci_delta2 = isotropic_constant * filter_width * filter_width
-    visc4 = 4.0 * laminar_viscosity
-    use_av = artificial_viscosity_alpha > 0.0
-    use_delta = delta_factor > 0.0
     gather_grad = use_sps and sps_lagged
-    for a in prange(n):
-        xa = record[a, R_X]
-        ya = record[a, R_Y]
-        za = record[a, R_Z]
-        ua = record[a, R_U]
-        va = record[a, R_V]
-        wa = record[a, R_W]
-        rho_a = record[a, R_RHO]
-        pa_term = record[a, R_P]
-        c_a = record[a, R_C]
-        txx = record[a, R_TAU + XX]
-        txy = record[a, R_TAU + XY]
-        txz = record[a, R_TAU + XZ]
-        tyy = record[a, R_TAU + YY]
-        tyz = record[a, R_TAU + YZ]
-        tzz = record[a, R_TAU + ZZ]
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        drho = 0.0
-        mu_max = 0.0
-        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
-        if boundary_uniform_depth > 0.0:
-            k_over_beta = boundary_scale * boundary_uniform_depth
-        else:
-            k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
-        for k in range(nbr_start[a], nbr_start[a + 1]):
-            b = nbr_index[k]
-            rx = xa - record[b, R_X]
-            ry = ya - record[b, R_Y]
-            rz = za - record[b, R_Z]
-            r2 = rx * rx + ry * ry + rz * rz
-            if r2 >= support2:
-                continue
-            q = math.sqrt(r2) * inv_h
-            t = 1.0 - 0.5 * q
-            f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
-            gx = f * rx
-            gy = f * ry
-            gz = f * rz
-            vx = ua - record[b, R_U]
-            vy = va - record[b, R_V]
-            vz = wa - record[b, R_W]
-            m_b = record[b, R_M]
-            rho_b = record[b, R_RHO]
-            v_dot_grad = vx * gx + vy * gy + vz * gz
-            drho += m_b * v_dot_grad
-            inv_r2e = 1.0 / (r2 + eta2)
-            inv_rho_sum = 1.0 / (rho_a + rho_b)
-            p_term = pa_term + record[b, R_P]
-            r_dot_grad = rx * gx + ry * gy + rz * gz
-            visc = m_b * visc4 * r_dot_grad * inv_rho_sum * inv_r2e
-            v_dot_r = vx * rx + vy * ry + vz * rz
-            mu = h * v_dot_r * inv_r2e
-            if abs(mu) > mu_max:
-                mu_max = abs(mu)
-            scal = -m_b * p_term
-            if use_av and v_dot_r < 0.0:
-                pi_ab = -artificial_viscosity_alpha * (c_a + record[b, R_C]) * mu * inv_rho_sum
-                scal -= m_b * pi_ab
-            ax += scal * gx + visc * vx
-            ay += scal * gy + visc * vy
-            az += scal * gz + visc * vz
-            if use_sps:
-                sxx = txx + record[b, R_TAU + XX]
-                sxy = txy + record[b, R_TAU + XY]
-                sxz = txz + record[b, R_TAU + XZ]
-                syy = tyy + record[b, R_TAU + YY]
-                syz = tyz + record[b, R_TAU + YZ]
-                szz = tzz + record[b, R_TAU + ZZ]
-                ax += m_b * (sxx * gx + sxy * gy + sxz * gz)
-                ay += m_b * (sxy * gx + syy * gy + syz * gz)
-                az += m_b * (sxz * gx + syz * gy + szz * gz)
-                if gather_grad:
-                    vol = m_b / rho_b
-                    du = -vx * vol
-                    dv = -vy * vol
-                    dw = -vz * vol
-                    gxx += du * gx
-                    gxy += du * gy
-                    gxz += du * gz
-                    gyx += dv * gx
-                    gyy += dv * gy
-                    gyz += dv * gz
-                    gzx += dw * gx
-                    gzy += dw * gy
-                    gzz += dw * gz
-            if use_delta:
-                rho_h = reference_density * ((1.0 + reference_density * gravity * rz / stiffness_b)
-                                             ** inv_gamma - 1.0)
-                # r_ba·∇_a W_ab = −r_dot_grad
-                drho -= delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * r_dot_grad * inv_r2e
-        for k in range(fixed_start[a], fixed_start[a + 1]):
-            fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
-                                         support2, k_over_beta)
-            ax += fx
-            ay += fy
-            az += fz
-        for k in range(moving_start[a], moving_start[a + 1]):
-            fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim, h,
-                                         support2, k_over_beta)
-            ax += fx
-            ay += fy
-            az += fz
-        if wall_table.size > 1:
-            fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_origin_y,
-                                         bed_spacing, wall_table, wall_step, 2.0 * h, k_over_beta)
-            ax += fx
-            ay += fy
-            az += fz
-        az -= gravity
-        acceleration[a, 0] = ax
-        if dim == 3:
-            acceleration[a, 1] = ay
-        acceleration[a, dim - 1] = az
-        density_rate[a] = drho
-        max_mu[a] = mu_max
-        if gather_grad:
-            _store_sps_stress(gxx, gxy, gxz, gyx, gyy, gyz, gzx, gzy, gzz, rho_a, dim, cs_delta2, ci_delta2,
-                              a, stress_over_rho2_out, eddy_viscosity_out)
+    _begin_pass(acceleration, density_rate, max_mu, stress_over_rho2_out, gather_grad)
+    args = (record, dim, nbr_start, nbr_index, block_start, symmetric,
+            fixed_boundary_positions, fixed_start, fixed_index,
+            moving_boundary_positions, moving_start, moving_index,
+            planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
+            smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
+            stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
+            delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
+            still_water_level, boundary_depth_floor,
+            acceleration, density_rate, max_mu, stress_over_rho2_out)
+    _by_colour(_interaction_blocks, args)
+    if gather_grad:
+        _finish_sps_rows(stress_over_rho2_out, record[:, R_RHO], dim, cs_delta2, ci_delta2, eddy_viscosity_out)
 
 
 @njit(cache=True, parallel=True)
-def shepard_filter(positions, densities, masses, nbr_start, nbr_index, smoothing_length, normalisation,
-                   out_densities):
-    """ρ_a ← Σ_b m_b W_ab / Σ_b (m_b/ρ_b) W_ab over fluid neighbours including a (methods.md §6)."""
-    n, dim = positions.shape
+def _shepard_blocks(colour, positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
+                    smoothing_length, normalisation, numerator, denominator):
+    """Pair sums of :func:`shepard_filter` for the blocks of one colour."""
+    dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
-    w0 = wendland(0.0, h, normalisation)
-    for a in prange(n):
-        xa, ya, za = _components(positions, a, dim)
-        num = masses[a] * w0
-        den = masses[a] / densities[a] * w0
-        for k in range(nbr_start[a], nbr_start[a + 1]):
-            b = nbr_index[k]
-            xb, yb, zb = _components(positions, b, dim)
-            rx = xa - xb
-            ry = ya - yb
-            rz = za - zb
-            r2 = rx * rx + ry * ry + rz * rz
-            if r2 >= support2:
-                continue
-            w = wendland(math.sqrt(r2), h, normalisation)
-            num += masses[b] * w
-            den += masses[b] / densities[b] * w
-        out_densities[a] = num / den
+    n_blocks = block_start.size - 1
+    for jb in prange((n_blocks - colour + 1) // 2):
+        blk = 2 * jb + colour
+        for a in range(block_start[blk], block_start[blk + 1]):
+            xa, ya, za = _components(positions, a, dim)
+            m_a = masses[a]
+            vol_a = m_a / densities[a]
+            num = 0.0
+            den = 0.0
+            for k in range(nbr_start[a], nbr_start[a + 1]):
+                b = nbr_index[k]
+                xb, yb, zb = _components(positions, b, dim)
+                rx = xa - xb
+                ry = ya - yb
+                rz = za - zb
+                r2 = rx * rx + ry * ry + rz * rz
+                if r2 >= support2:
+                    continue
+                w = wendland(math.sqrt(r2), h, normalisation)
+                num += masses[b] * w
+                den += masses[b] / densities[b] * w
+                if symmetric:
+                    numerator[b] += m_a * w
+                    denominator[b] += vol_a * w
+            numerator[a] += num
+            denominator[a] += den
+
+
+def shepard_filter(positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
+                   smoothing_length, normalisation, out_densities):
+    """ρ_a ← Σ_b m_b W_ab / Σ_b (m_b/ρ_b) W_ab over fluid neighbours including a (methods.md §6).
+
+    With ``symmetric`` (half list) each pair adds to both sums, colour by colour as in
+    :func:`interactions`."""
+    w0 = wendland(0.0, smoothing_length, normalisation)
+    numerator = out_densities
+    numerator[:] = masses * w0
+    denominator = masses / densities * w0
+    _by_colour(_shepard_blocks, (positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
+                                 smoothing_length, normalisation, numerator, denominator))
+    np.divide(numerator, denominator, out=out_densities)
 
 
 @njit(cache=True, parallel=True)

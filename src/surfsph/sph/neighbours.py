@@ -5,8 +5,9 @@ skip pairs beyond 2h.  The solver rebuilds every N steps, and earlier if any par
 more than skin/2 since the last rebuild (two approaching particles then close at most one skin),
 so no pair inside 2h is ever missed.
 
-Lists are built in two parallel passes (count, then fill) into ``start`` (n + 1,) and
-``index`` (start[n],); neighbours of a are ``index[start[a]:start[a + 1]]``, in cell order.
+Lists are compressed rows ``start`` (n + 1,) and ``index`` (start[n],); neighbours of a are
+``index[start[a]:start[a + 1]]``, in increasing order (cell order).  A *half* list (pair
+symmetry) holds each fluid pair once, under its lower index: b > a only.
 """
 
 from __future__ import annotations
@@ -31,10 +32,12 @@ def _distance2(pa, pb, dim):
 
 
 @njit(cache=True)
-def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, radius2, exclude_self,
+def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
                 out, row, capacity):
     """Write the neighbours of ``points[i]`` among ``others`` into ``out[row, :capacity]``; return the count.
 
+    ``self_mode``: 0 = every point of ``others`` (a different set), 1 = all but i (same set, full
+    list), 2 = only j > i (same set, half list).
     The count is exact even when it exceeds ``capacity`` (the caller then retries with a larger one).
     Cells (ix, iy, z_lo..z_hi) are contiguous in linear order, so the 3^d-cell scan is 3^(d-1) runs.
     """
@@ -55,6 +58,8 @@ def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, r
             base = linear_cell_index(ix, iy, 0, shape)
             j_begin = other_cell_start[base + z_lo]
             j_end = other_cell_start[base + z_hi + 1]
+            if self_mode == 2:
+                j_begin = max(j_begin, i + 1)
             for j in range(j_begin, j_end):
                 dx = px - others[j, 0]
                 dz = pz - others[j, dim - 1]
@@ -62,7 +67,7 @@ def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, r
                 if dim == 3:
                     dy = py - others[j, 1]
                     d2 += dy * dy
-                if d2 < radius2 and not (exclude_self and j == i):
+                if d2 < radius2 and not (self_mode == 1 and j == i):
                     if count < capacity:
                         out[row, count] = j
                     count += 1
@@ -70,12 +75,12 @@ def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, r
 
 
 @njit(cache=True, parallel=True)
-def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, same_set,
+def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
                 buffer, counts):
     capacity = buffer.shape[1]
     for row in prange(last - first):
         counts[row] = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size, shape,
-                                  radius2, same_set, buffer, row, capacity)
+                                  radius2, self_mode, buffer, row, capacity)
 
 
 @njit(cache=True, parallel=True)
@@ -87,25 +92,35 @@ def _compact(buffer, counts, offsets, out):
             out[base + c] = buffer[row, c]
 
 
-_CHUNK = 65536
+#: points per chunk of the list build: the chunk's fixed-width buffer (chunk × capacity int32,
+#: 3 MB for a 3D half list) is the build's only temporary besides the list itself
+_CHUNK = 8192
 
 
 def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None,
-               chunk=_CHUNK):
+               chunk=_CHUNK, half=False, size_hint=0):
     """Neighbours of each of ``points`` among ``others`` (binned by ``other_cell_start``) within ``radius``.
 
-    ``same_set``: points and others are the same array (self excluded).  Returns (start, index):
+    ``same_set``: points and others are the same array (self excluded); with ``half`` as well, each
+    pair is listed once, under its lower index (b > a, for pair-symmetric kernels).  Returns (start, index):
     start (n + 1,) int64, index (start[n],) int32.  One scan of the cells per point: points are
-    taken in chunks (65 536 by default), each chunk's lists written to a fixed-width buffer in parallel and
+    taken in chunks (8 192 by default), each chunk's lists written to a fixed-width buffer in parallel and
     then compacted in order (a chunk whose largest list overflows the buffer is redone wider).
+    ``size_hint``: the expected total (e.g. the last build's + 5 %); the index array is allocated
+    at that size up front (pages past the end are never touched), so it need not grow and be copied.
     """
     n = points.shape[0]
     dim = others.shape[1]
     radius2 = radius * radius
+    if half and not same_set:
+        raise ValueError("a half list needs points and others to be the same set")
+    self_mode = (2 if half else 1) if same_set else 0
     if capacity is None:
         capacity = 64 if dim == 2 else 192  # ≈ 2 × a lattice's count at radius 2.86 dx; widened if needed
+        if half:
+            capacity //= 2
     start = np.zeros(n + 1, dtype=np.int64)
-    index = np.zeros(0, dtype=np.int32)
+    index = np.empty(int(size_hint), dtype=np.int32)
     total = 0
     chunk = min(chunk, max(n, 1))
     buffer = np.empty((chunk, capacity), dtype=np.int32)
@@ -114,12 +129,12 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
         last = min(first + chunk, n)
         m = last - first
         _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                    same_set, buffer, counts)
+                    self_mode, buffer, counts)
         widest = int(counts[:m].max()) if m else 0
         if widest > buffer.shape[1]:
             buffer = np.empty((chunk, widest + 16), dtype=np.int32)
             _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                        same_set, buffer, counts)
+                        self_mode, buffer, counts)
         ends = np.cumsum(counts[:m])
         size = int(ends[-1]) if m else 0
         if total + size > index.size:
@@ -132,6 +147,36 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
         start[first + 1:last + 1] = ends + total
         total += size
     return start, index[:total]
+
+
+@njit(cache=True)
+def symmetric_blocks(start, index, min_block_size, half):
+    """Particle blocks [block_start[k], block_start[k + 1]) for the two-colour pair-symmetric loops.
+
+    A kernel that adds pair (a, b) to both particles writes to [block_start[k], reach_k) from
+    block k, with reach_k = 1 + the largest neighbour index listed by its particles.  Blocks are
+    grown (from ``min_block_size``) until every block k + 1 ends at or beyond reach_k, so blocks
+    k and k + 2 never write the same particle: all even blocks can run at once, then all odd
+    ones.  The blocks depend on the list only, not on the thread count, so the sums (and results)
+    are the same for any number of threads.  For a full list (``half`` false) nothing is written
+    to b and blocks are plain runs of ``min_block_size``.
+    """
+    n = start.size - 1
+    out = [0]
+    s = 0
+    previous_reach = 0
+    while s < n:
+        e = min(n, s + min_block_size)
+        if half:
+            e = min(n, max(e, previous_reach))
+            reach = e
+            for a in range(s, e):
+                if start[a + 1] > start[a]:
+                    reach = max(reach, index[start[a + 1] - 1] + 1)
+            previous_reach = reach
+        out.append(e)
+        s = e
+    return np.asarray(out, dtype=np.int64)
 
 
 @njit(cache=True, parallel=True)

@@ -7,6 +7,9 @@ walls used by the crossing check, and samplers.  See methods.md §1-9, §12.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import logging
 import math
 import time as _time
@@ -20,6 +23,27 @@ from . import forces, integrate, kernels, neighbours
 from .cells import CellGrid, sort_points
 
 log = logging.getLogger("surfsph.solver")
+
+_M_MMAP_THRESHOLD = -3  # glibc mallopt parameter
+
+
+@functools.lru_cache(maxsize=1)
+def _return_large_frees_to_the_os() -> bool:
+    """Fix glibc's mmap threshold at 128 KiB (mallopt), once per process.
+
+    glibc raises the threshold to the size of every freed mmap'd block, after which temporaries of
+    that size (per-particle work arrays, the list-build buffer) come from the heap and stay
+    resident when freed: measured +70 bytes per fluid particle of RSS at 200k particles.  With a
+    fixed threshold every large block is mmap'd and unmapped on free.  No-op off glibc."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        return bool(libc.mallopt(_M_MMAP_THRESHOLD, 128 * 1024))
+    except (OSError, AttributeError):
+        return False
+
+#: smallest particle block of the pair loops (neighbours.symmetric_blocks); blocks depend on the
+#: neighbour list only, so results do not depend on the thread count
+PAIR_BLOCK_SIZE = 512
 
 
 @dataclass
@@ -61,6 +85,7 @@ class SolverSettings:
     wall_stiffening_ratio: float = 0.3333
     wall_min_distance_ratio: float = 0.05
     sps_coupling: str = "prepass"
+    pair_symmetry: bool = True
 
     @classmethod
     def from_config(cls, physics: dict, dim: int, particle_spacing_m: float, depth_m: float,
@@ -97,6 +122,7 @@ class SolverSettings:
             wall_stiffening_ratio=physics.get("wall_stiffening_ratio", 0.3333),
             wall_min_distance_ratio=physics.get("wall_min_distance_ratio", 0.05),
             sps_coupling=physics.get("sps", {}).get("coupling", "prepass"),
+            pair_symmetry=bool(physics.get("pair_symmetry", True)),
             shepard_interval_steps=int(physics["shepard_interval_steps"]),
             integrator=physics["integrator"], cfl_factor=physics["cfl_factor"],
             neighbour_rebuild_interval_steps=int(physics["neighbour_rebuild_interval_steps"]),
@@ -161,6 +187,7 @@ class Simulation:
                  walls: Walls | None = None, sample_interval_s: float | None = None,
                  settling_duration_s: float = 0.0, settling_damping_time_s: float = 0.05):
         self.settings = s = settings
+        _return_large_frees_to_the_os()
         d = s.dim
         self.pos = np.ascontiguousarray(fluid_positions, dtype=np.float64).reshape(-1, d)
         n = self.pos.shape[0]
@@ -205,14 +232,13 @@ class Simulation:
         self.vel_prev = self.vel.copy() if s.integrator == "verlet" else None
         self.rho_prev = self.rho.copy() if s.integrator == "verlet" else None
         # work arrays
-        self.pressure = np.empty(n)
         self.acc = np.zeros((n, d))
         self.drho = np.zeros(n)
         self.max_mu = np.zeros(n)
         n_sps = n if s.sps_enabled else 0  # no SPS storage when SPS is off
         self.tau = np.zeros((n_sps, 6))
         self.nu_t = np.zeros(n_sps)
-        self.record = np.zeros((n, forces.RECORD_WIDTH))
+        self.record = np.zeros((n, forces.RECORD_WIDTH if s.sps_enabled else forces.RECORD_WIDTH_NO_SPS))
         self._no_planes = np.zeros((0, 2 * d))
         self._no_bed = np.zeros((1, 1))
         self._no_table = np.zeros(1)
@@ -242,16 +268,31 @@ class Simulation:
         s, g = self.settings, self.grid
         order, self.cell_start = sort_points(self.pos, g)
         if not np.array_equal(order, np.arange(order.size)):
+            # gather through the packed record's memory (rewritten by every force pass) instead of a
+            # new array per field: the rebuild's peak memory stays at the steady state's
+            scratch = self.record.reshape(-1)
             for name in ("pos", "vel", "rho", "mass", "ids", "vel_prev", "rho_prev", "tau", "nu_t"):
                 arr = getattr(self, name)
-                if arr is not None and arr.shape[0] == order.size:
+                if arr is None or arr.shape[0] != order.size:
+                    continue
+                if arr.dtype.itemsize == 8 and arr.size <= scratch.size and arr.flags.c_contiguous:
+                    gathered = scratch[:arr.size].view(arr.dtype).reshape(arr.shape)
+                    np.take(arr, order, axis=0, out=gathered)
+                    arr[...] = gathered
+                else:
                     setattr(self, name, np.ascontiguousarray(arr[order]))
         radius = s.support_radius_m + s.neighbour_skin_m
+        ff_hint = int(1.05 * self.ff_index.size) + 4096 if getattr(self, "ff_index", None) is not None else 0
+        fb_hint = int(1.05 * self.fb_index.size) + 4096 if getattr(self, "fb_index", None) is not None else 0
         self.ff_index = self.fb_index = self.mb_index = None  # free the old lists before building new ones
         self.ff_start, self.ff_index = neighbours.build_list(
-            self.pos, self.pos, self.cell_start, g.origin_m, g.cell_size_m, g.shape, radius, True)
+            self.pos, self.pos, self.cell_start, g.origin_m, g.cell_size_m, g.shape, radius, True,
+            half=s.pair_symmetry, size_hint=ff_hint)
+        self.ff_blocks = neighbours.symmetric_blocks(self.ff_start, self.ff_index, PAIR_BLOCK_SIZE,
+                                                     s.pair_symmetry)
         self.fb_start, self.fb_index = neighbours.build_list(
-            self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape, radius, False)
+            self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape, radius, False,
+            size_hint=fb_hint)
         if self.moving_base.shape[0]:
             morder, mcs = sort_points(self.moving_pos, g)
             self.moving_base = np.ascontiguousarray(self.moving_base[morder])
@@ -262,7 +303,9 @@ class Simulation:
         else:
             self.mb_start = np.zeros(self.n_fluid + 1, dtype=np.int64)
             self.mb_index = np.zeros(0, dtype=np.int32)
-        self.pos_at_rebuild = self.pos.copy()
+        # float32 is enough for the guard: its rounding (|x| · 2^-24, added below) is far below skin/2
+        self.pos_at_rebuild = self.pos.astype(np.float32)
+        self._rebuild_rounding_m = float(np.abs(self.pos).max()) * 2.0**-23 if self.n_fluid else 0.0
         self.steps_since_rebuild = 0
         self.n_rebuilds += 1
 
@@ -270,7 +313,7 @@ class Simulation:
         s = self.settings
         if self.steps_since_rebuild >= s.neighbour_rebuild_interval_steps:
             return True
-        moved = neighbours.max_displacement(self.pos, self.pos_at_rebuild)
+        moved = neighbours.max_displacement(self.pos, self.pos_at_rebuild) + self._rebuild_rounding_m
         ahead = dt_next * (integrate.max_speed(self.vel) + dt_next * getattr(self, "_acc_max", 0.0))
         if self.moving_base.shape[0]:
             moved_b = float(np.linalg.norm(self.moving_pos[0] - self._moving_at_rebuild))
@@ -286,7 +329,8 @@ class Simulation:
     def _sps_prepass(self, pos, vel, rho) -> None:
         s = self.settings
         h = s.smoothing_length_m
-        forces.sps_stress(pos, vel, rho, self.mass, self.ff_start, self.ff_index, h,
+        forces.sps_stress(pos, vel, rho, self.mass, self.ff_start, self.ff_index, self.ff_blocks,
+                          s.pair_symmetry, h,
                           kernels.wendland_normalisation(h, s.dim), s.smagorinsky_constant,
                           s.isotropic_constant, s.particle_spacing_m, self.tau, self.nu_t)
 
@@ -310,7 +354,7 @@ class Simulation:
         h = s.smoothing_length_m
         forces.pack_state(pos, vel, rho, self.mass, self.tau, s.reference_density_kg_m3,
                           s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent, s.sps_enabled,
-                          self.record, self.pressure)
+                          self.record)
         if self.analytic_walls and include_boundaries:
             planes, bed, table = self._current_planes(), self.walls.bed_heights, self.wall_table
         else:
@@ -321,7 +365,8 @@ class Simulation:
         else:
             fb = mb = (np.zeros(self.n_fluid + 1, dtype=np.int64), np.zeros(0, dtype=np.int32))
         w = self.walls
-        forces.interactions(self.record, s.dim, self.ff_start, self.ff_index, self.fixed_pos, *fb,
+        forces.interactions(self.record, s.dim, self.ff_start, self.ff_index, self.ff_blocks, s.pair_symmetry,
+                            self.fixed_pos, *fb,
                             self.moving_pos, *mb, planes, bed, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
                             table, self.wall_step, h, kernels.wendland_normalisation(h, s.dim),
                             s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
@@ -341,7 +386,8 @@ class Simulation:
         s = self.settings
         h = s.smoothing_length_m
         out = np.empty_like(self.rho)
-        forces.shepard_filter(self.pos, self.rho, self.mass, self.ff_start, self.ff_index, h,
+        forces.shepard_filter(self.pos, self.rho, self.mass, self.ff_start, self.ff_index, self.ff_blocks,
+                              s.pair_symmetry, h,
                               kernels.wendland_normalisation(h, s.dim), out)
         self.rho = out
 
@@ -355,10 +401,11 @@ class Simulation:
 
     def sample_now(self) -> None:
         s = self.settings
+        pressure = np.empty_like(self.rho)  # only for the samplers: not kept between samples
         forces.equation_of_state(self.rho, s.reference_density_kg_m3, s.tait_stiffness_pa, s.tait_exponent,
-                                 self.pressure)
+                                 pressure)
         for sampler in self.samplers:
-            sampler.sample(self.next_sample_index, self.time_s, self.pos, self.vel, self.rho, self.pressure,
+            sampler.sample(self.next_sample_index, self.time_s, self.pos, self.vel, self.rho, pressure,
                            self.mass, self.cell_start)
         self.next_sample_index += 1
 
