@@ -145,7 +145,7 @@ def test_lagged_sps_equals_prepass_on_the_same_state(physics, make_dambreak):
 def test_pair_symmetry_gives_the_full_list_results(physics, dim, variant):
     """Pair symmetry (half list, each pair added to both particles with F_ba = −F_ab) against the
     full list gathered per particle, on one disturbed state (random velocities 0.1 m/s, density
-    noise 0.1 %): accelerations, density rates, max μ, SPS τ/ρ² and ν_t and the Shepard densities
+    noise 0.1 %): accelerations, density rates, the largest μ, SPS τ/ρ² and ν_t and the Shepard densities
     agree to round-off (rtol 1e-10: both sum the same terms in different orders)."""
     physics = dict(physics, pair_symmetry=False)
     physics["sps"] = dict(physics["sps"])
@@ -170,8 +170,9 @@ def test_pair_symmetry_gives_the_full_list_results(physics, dim, variant):
         sim.evaluate(sim.pos, sim.vel, sim.rho)
         sim.evaluate(sim.pos, sim.vel, sim.rho)  # lagged: τ of this state
         order = np.argsort(sim.ids)
-        fields = {"acc": sim.acc, "drho": sim.drho, "max_mu": sim.max_mu, "tau": sim.tau, "nu_t": sim.nu_t}
+        fields = {"acc": sim.acc, "drho": sim.drho, "tau": sim.tau, "nu_t": sim.nu_t}
         res = {k: v[order].copy() for k, v in fields.items() if v.size}
+        res["max_mu"] = np.array([sim.max_mu.max()])  # the time step uses the maximum over all pairs
         sim.shepard()
         res["shepard"] = sim.rho[np.argsort(sim.ids)].copy()
         out[symmetric] = res

@@ -497,8 +497,6 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
                         rho_h_ba = reference_density * ((1.0 - hydro_factor * rz) ** inv_gamma - 1.0)
                         db -= delta_factor * vol_a * (rho_a - rho_b - rho_h_ba) * r_dot_grad * inv_r2e
                     density_rate[b] += db
-                    if mu > max_mu[b]:
-                        max_mu[b] = mu
                     if gather_grad:
                         _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
             if boundary_uniform_depth > 0.0:
@@ -567,7 +565,9 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     With ``sps_lagged`` the same pass also sums the velocity gradient
     (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j and writes the SPS stress τ/ρ² and ν_t of
     this state (formula of :func:`sps_stress`) for the *next* evaluation (one neighbour pass fewer).
-    Also returns, per particle, max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) for the time step.
+    Also returns ``max_mu``: max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) over the pairs listed under a (a
+    half list lists each pair once, so the maximum over particles is the maximum over all pairs,
+    which is all the time step needs).
     """
     cs_delta2 = (smagorinsky_constant * filter_width) ** 2
     ci_delta2 = isotropic_constant * filter_width * filter_width
