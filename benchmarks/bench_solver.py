@@ -28,7 +28,8 @@ pair_symmetry, particle_steps_per_s, force_evaluations_per_s (fluid particles ×
 steps), pair_interactions_per_s (ordered fluid–fluid pairs, i.e. each particle's neighbours inside
 2h + skin, + fluid–boundary pairs, × evaluations / s), pair_evaluations_per_s (pairs computed: with
 pair symmetry each fluid pair once for both particles),
-ns_per_particle_step, bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid),
+ns_per_particle_step, bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid, over
+building the case and its whole steps, before the phase timings add the benchmark's own copies),
 neighbours_per_particle, phase_share (of one step), phase_ns_per_particle_step, and
 speedup_2_over_1_threads (same process, same state) on the 2-thread line.
 
@@ -170,6 +171,9 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
             sim.begin_step()
             sim.advance(t_end)
         per_step = (time.perf_counter() - t0) / steps
+        if threads == 1:
+            # the simulation's own peak: before the phase timings below add the benchmark's copies
+            peak_steps_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
         reps = max(2, steps // 2)
         lagged = s.sps_coupling == "lagged"
 
@@ -223,10 +227,9 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         }
         per_thread[threads] = per_step
         lines.append(line)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     for line in lines:
-        line["bytes_per_particle"] = round((peak_mb - rss0) * 2**20 / n, 1)
-        line["peak_rss_mb"] = round(peak_mb, 1)
+        line["bytes_per_particle"] = round((peak_steps_mb - rss0) * 2**20 / n, 1)
+        line["peak_rss_mb"] = round(peak_steps_mb, 1)
         if line["threads"] == 2 and 1 in per_thread:
             line["speedup_2_over_1_threads"] = per_thread[1] / per_thread[2]
     return lines
