@@ -189,7 +189,8 @@ class Simulation:
         self.settings = s = settings
         _return_large_frees_to_the_os()
         d = s.dim
-        self.pos = np.ascontiguousarray(fluid_positions, dtype=np.float64).reshape(-1, d)
+        # own copies: the arrays are reordered in place at every rebuild
+        self.pos = np.ascontiguousarray(fluid_positions, dtype=np.float64).reshape(-1, d).copy()
         n = self.pos.shape[0]
         self.vel = np.ascontiguousarray(fluid_velocities, dtype=np.float64).reshape(n, d).copy()
         self.rho = np.ascontiguousarray(fluid_densities, dtype=np.float64).reshape(n).copy()
@@ -303,7 +304,8 @@ class Simulation:
         else:
             self.mb_start = np.zeros(self.n_fluid + 1, dtype=np.int64)
             self.mb_index = np.zeros(0, dtype=np.int32)
-        # float32 is enough for the guard: its rounding (|x| · 2^-24, added below) is far below skin/2
+        # float32 is enough for the guard: its rounding (≤ |x| · 2^-24; twice that is added in
+        # _needs_rebuild) is far below skin/2
         self.pos_at_rebuild = self.pos.astype(np.float32)
         self._rebuild_rounding_m = float(np.abs(self.pos).max()) * 2.0**-23 if self.n_fluid else 0.0
         self.steps_since_rebuild = 0
