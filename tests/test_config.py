@@ -43,7 +43,7 @@ def test_shipped_configs_validate(files):
 
 def test_ci_overlay_settings():
     cfg = load_config([CONFIG, CI])
-    assert cfg["run_cases"] == ["ci", "ci_fast"]
+    assert cfg["run_cases"] == ["ci", "ci_fast", "ci_full_lists"]
     ci = case_config(cfg, "ci")
     # ci_fast: the same scene and sampling with the speed options, measured against ci
     fast = case_config(cfg, "ci_fast")
@@ -51,8 +51,15 @@ def test_ci_overlay_settings():
     assert (fast["physics"]["boundary_model"], fast["physics"]["sps"]["coupling"],
             fast["physics"]["integrator"]) == ("analytic", "lagged", "verlet")
     assert ci["physics"]["boundary_model"] == "particles" and ci["physics"]["integrator"] == "predictor_corrector"
+    # ci_full_lists: the same with pair symmetry off (the reference of the default)
+    full = case_config(cfg, "ci_full_lists")
+    assert full["variant_of"] == "ci" and full["variant"] == "full_lists"
+    assert ci["physics"]["pair_symmetry"] is True and full["physics"]["pair_symmetry"] is False
+    assert {k: v for k, v in full["physics"].items() if k != "pair_symmetry"} == \
+        {k: v for k, v in ci["physics"].items() if k != "pair_symmetry"}
     for section in ("run", "averaging", "probes", "geometry", "waves"):
         assert fast[section] == ci[section], section
+        assert full[section] == ci[section], section
     assert ci["particle_spacings_m"] == [0.1] and ci["dimensions"] == 3
     assert ci["run"]["duration_s"] == pytest.approx(2 * ci["waves"]["period_s"])
     assert ci["averaging"]["primary_window"] == "last1"
