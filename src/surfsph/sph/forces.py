@@ -34,6 +34,16 @@ def _components(arr, i, dim):
     return arr[i, 0], 0.0, arr[i, 1]
 
 
+@njit(cache=True, inline="always")
+def _separation(xa, ya, za, positions, b, dim):
+    """r_ab = x_a − x_b (components and |r_ab|²) for row b of an (n, d) position array."""
+    xb, yb, zb = _components(positions, b, dim)
+    rx = xa - xb
+    ry = ya - yb
+    rz = za - zb
+    return rx, ry, rz, rx * rx + ry * ry + rz * rz
+
+
 @njit(cache=True, parallel=True)
 def equation_of_state(density, reference_density, stiffness_b, gamma, pressure):
     """Tait pressure P = B[(ρ/ρ0)^γ − 1] for every particle (methods.md §2)."""
@@ -149,11 +159,7 @@ def _sps_blocks(colour, positions, velocities, densities, masses, nbr_start, nbr
             sxx = syy = szz = sxy = sxz = syz = 0.0
             for k in range(nbr_start[a], nbr_start[a + 1]):
                 b = nbr_index[k]
-                xb, yb, zb = _components(positions, b, dim)
-                rx = xa - xb
-                ry = ya - yb
-                rz = za - zb
-                r2 = rx * rx + ry * ry + rz * rz
+                rx, ry, rz, r2 = _separation(xa, ya, za, positions, b, dim)
                 if r2 >= support2:
                     continue
                 f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
@@ -605,11 +611,7 @@ def _shepard_blocks(colour, positions, densities, masses, nbr_start, nbr_index, 
             den = 0.0
             for k in range(nbr_start[a], nbr_start[a + 1]):
                 b = nbr_index[k]
-                xb, yb, zb = _components(positions, b, dim)
-                rx = xa - xb
-                ry = ya - yb
-                rz = za - zb
-                r2 = rx * rx + ry * ry + rz * rz
+                r2 = _separation(xa, ya, za, positions, b, dim)[3]
                 if r2 >= support2:
                     continue
                 w = wendland(math.sqrt(r2), h, normalisation)
