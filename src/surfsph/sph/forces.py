@@ -568,7 +568,7 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     Walls act either as particles (the fixed and moving lists) or analytically (``planes`` and the
     bed height field with the pre-integrated profile ``wall_table``; empty arrays switch them off).
     ρ^H_ab = ρ0[(1 + ρ0 g z_ab / B)^(1/γ) − 1] (Fourtakas et al. 2019 hydrostatic correction).
-    With ``sps_lagged`` the same pass also sums the velocity gradient
+    With ``sps_lagged`` the same pass also sums the strain rate S_ij = ½(∂_j u_i + ∂_i u_j) from
     (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j and writes the SPS stress τ/ρ² and ν_t of
     this state (formula of :func:`sps_stress`) for the *next* evaluation (one neighbour pass fewer).
     Also returns ``max_mu``: max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) over the pairs listed under a (a

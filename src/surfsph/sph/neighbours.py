@@ -98,7 +98,7 @@ _CHUNK = 8192
 
 
 def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None,
-               chunk=_CHUNK, half=False, size_hint=0):
+               chunk=_CHUNK, half=False):
     """Neighbours of each of ``points`` among ``others`` (binned by ``other_cell_start``) within ``radius``.
 
     ``same_set``: points and others are the same array (self excluded); with ``half`` as well, each
@@ -106,8 +106,6 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     start (n + 1,) int64, index (start[n],) int32.  One scan of the cells per point: points are
     taken in chunks (8 192 by default), each chunk's lists written to a fixed-width buffer in parallel and
     then compacted in order (a chunk whose largest list overflows the buffer is redone wider).
-    ``size_hint``: the expected total (e.g. the last build's + 5 %); the index array is allocated
-    at that size up front (pages past the end are never touched), so it need not grow and be copied.
     """
     n = points.shape[0]
     dim = others.shape[1]
@@ -120,7 +118,7 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
         if half:
             capacity //= 2
     start = np.zeros(n + 1, dtype=np.int64)
-    index = np.empty(int(size_hint), dtype=np.int32)
+    index = np.zeros(0, dtype=np.int32)
     total = 0
     chunk = min(chunk, max(n, 1))
     buffer = np.empty((chunk, capacity), dtype=np.int32)

@@ -283,17 +283,14 @@ class Simulation:
                 else:
                     setattr(self, name, np.ascontiguousarray(arr[order]))
         radius = s.support_radius_m + s.neighbour_skin_m
-        ff_hint = int(1.05 * self.ff_index.size) + 4096 if getattr(self, "ff_index", None) is not None else 0
-        fb_hint = int(1.05 * self.fb_index.size) + 4096 if getattr(self, "fb_index", None) is not None else 0
         self.ff_index = self.fb_index = self.mb_index = None  # free the old lists before building new ones
         self.ff_start, self.ff_index = neighbours.build_list(
             self.pos, self.pos, self.cell_start, g.origin_m, g.cell_size_m, g.shape, radius, True,
-            half=s.pair_symmetry, size_hint=ff_hint)
+            half=s.pair_symmetry)
         self.ff_blocks = neighbours.symmetric_blocks(self.ff_start, self.ff_index, PAIR_BLOCK_SIZE,
                                                      s.pair_symmetry)
         self.fb_start, self.fb_index = neighbours.build_list(
-            self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape, radius, False,
-            size_hint=fb_hint)
+            self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape, radius, False)
         if self.moving_base.shape[0]:
             morder, mcs = sort_points(self.moving_pos, g)
             self.moving_base = np.ascontiguousarray(self.moving_base[morder])
@@ -306,8 +303,11 @@ class Simulation:
             self.mb_index = np.zeros(0, dtype=np.int32)
         # float32 is enough for the guard: its rounding (≤ |x| · 2^-24; twice that is added in
         # _needs_rebuild) is far below skin/2
-        self.pos_at_rebuild = self.pos.astype(np.float32)
-        self._rebuild_rounding_m = float(np.abs(self.pos).max()) * 2.0**-23 if self.n_fluid else 0.0
+        if getattr(self, "pos_at_rebuild", None) is None or self.pos_at_rebuild.shape != self.pos.shape:
+            self.pos_at_rebuild = np.empty(self.pos.shape, dtype=np.float32)
+        np.copyto(self.pos_at_rebuild, self.pos, casting="same_kind")
+        largest = max(float(self.pos.max()), -float(self.pos.min())) if self.n_fluid else 0.0
+        self._rebuild_rounding_m = largest * 2.0**-23
         self.steps_since_rebuild = 0
         self.n_rebuilds += 1
 
