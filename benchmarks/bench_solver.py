@@ -23,7 +23,8 @@ and each phase on its own:
                     boundary, Shepard filter every 20 steps);
   probes            (scenes) one sample of the configured probe layout (sim.sample_now), reported
                     per node, as a share of one step, and scaled to 10^5 nodes.
-Keys: case, dim, n_fluid, n_boundary, threads, dtype, integrator, physics, walls, sps_coupling,
+Keys: case, dim, n_fluid, n_boundary, threads, dtype (storage precision of the packed record the pair
+pass gathers; the state is float64), integrator, physics, walls, sps_coupling,
 pair_symmetry, particle_steps_per_s, force_evaluations_per_s (fluid particles × force evaluations / s over whole
 steps), pair_interactions_per_s (ordered fluid–fluid pairs, i.e. each particle's neighbours inside
 2h + skin, + fluid–boundary pairs, × evaluations / s), pair_evaluations_per_s (pairs computed: with
@@ -130,13 +131,14 @@ def _timed(fn, reps):
 
 
 def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int,
-           pair_symmetry: bool = True) -> list[dict]:
+           pair_symmetry: bool = True, record_precision: str = "float64") -> list[dict]:
     import numba
 
     from surfsph.sph import integrate
 
     physics = _physics(variant, walls, coupling)
     physics["pair_symmetry"] = pair_symmetry
+    physics["record_precision"] = record_precision
     numba.set_num_threads(1)
     tiny = build_dambreak(3, 300, physics)  # load every compiled kernel first: RSS baseline excludes code
     for _ in range(2):
@@ -210,7 +212,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         line = {
             "case": label, "dim": s.dim, "n_fluid": n,
             "n_boundary": int(sim.fixed_pos.shape[0] + sim.moving_pos.shape[0]),
-            "threads": threads, "dtype": "float64", "integrator": s.integrator, "physics": variant,
+            "threads": threads, "dtype": s.record_precision, "integrator": s.integrator, "physics": variant,
             "walls": walls, "sps_coupling": coupling if s.sps_enabled else None,
             "pair_symmetry": bool(s.pair_symmetry),
             "particle_steps_per_s": n / per_step,
@@ -249,11 +251,14 @@ def main():
     ap.add_argument("--pair-symmetry", nargs="*", choices=["on", "off"], default=["on"],
                     help="half neighbour lists with each pair added to both particles (on, the default "
                          "config) and/or full lists gathered per particle (off); both: same jobs twice")
-    ap.add_argument("--worker", nargs=7, help=argparse.SUPPRESS)
+    ap.add_argument("--record-precision", nargs="*", choices=["float64", "float32"], default=["float64"],
+                    help="storage precision of the packed particle record the pair pass gathers "
+                         "(physics.record_precision; float32 = cell-relative positions); both: same jobs twice")
+    ap.add_argument("--worker", nargs=8, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        case, size, variant, walls, coupling, steps, symmetry = args.worker
-        for line in worker(case, float(size), variant, walls, coupling, int(steps), symmetry == "on"):
+        case, size, variant, walls, coupling, steps, symmetry, precision = args.worker
+        for line in worker(case, float(size), variant, walls, coupling, int(steps), symmetry == "on", precision):
             print(json.dumps(line))
         return
     variants = [("av", "particles", "prepass"), ("av", "analytic", "prepass"),
@@ -264,14 +269,14 @@ def main():
              for w, c in (("particles", "prepass"), ("analytic", "lagged")) if dx >= 0.03 or ("sps", w) in large]
     if args.quick:
         jobs = [("dambreak3d", 20_000, *v) for v in variants]
-    jobs = [(*job, sym) for job in jobs for sym in args.pair_symmetry]
+    jobs = [(*job, sym, prec) for job in jobs for sym in args.pair_symmetry for prec in args.record_precision]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
     failed = 0
-    for case, size, variant, walls, coupling, symmetry in jobs:
+    for case, size, variant, walls, coupling, symmetry, precision in jobs:
         steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
         proc = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
-                               str(steps), symmetry], capture_output=True, text=True, env=env)
+                               str(steps), symmetry, precision], capture_output=True, text=True, env=env)
         if proc.returncode:
             failed += 1
             print(json.dumps({"case": case, "size": size, "physics": variant, "walls": walls,

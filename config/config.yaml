@@ -94,6 +94,7 @@ physics:
   neighbour_rebuild_interval_steps: 10  # [seed]
   neighbour_skin_ratio: 0.1       # [assumed] Verlet skin as a fraction of the support radius 2h
   pair_symmetry: true             # half neighbour lists, each pair evaluated once for both particles (issue 7; same results to round-off); false = full lists
+  record_precision: float64       # storage of the record the pair pass gathers (issue 7); float32 = cell-relative single precision, arithmetic stays float64
   limits:
     density_ratio_min: 0.7        # [methods]
     density_ratio_max: 1.3        # [methods]

@@ -63,7 +63,8 @@ def test_stiffened_profile_only_changes_the_near_wall_part():
     assert plain[0] == 0.0 and stiff[0] > 5 * plain[np.argmin(np.abs(d - 0.5 * DX))]
 
 
-def _tank(physics, dim, walls_model, width=0.3, depth=0.2):
+def _tank(physics, dim, walls_model, width=0.3, depth=0.2, offset_x_m=0.0):
+    """A still tank of fluid on a dx lattice; ``offset_x_m`` moves the whole scene along x."""
     physics = dict(physics, boundary_model=walls_model)
     s = SolverSettings.from_config(physics, dim, DX, depth_m=depth, fall_height_m=depth, still_water_level_m=depth)
     db = DX / s.boundary_spacing_ratio
@@ -79,8 +80,13 @@ def _tank(physics, dim, walls_model, width=0.3, depth=0.2):
                   [0, 0, 0, 0, 1.0, 0], [0, width, 0, 0, -1.0, 0]]
         lo, hi = [-0.1] * 3, [width + 0.1, width + 0.1, depth + 0.2]
     rho = hydrostatic_density(fluid[:, -1], depth, s)
-    return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * DX**dim, bnd, lo, hi,
-                      walls=Walls(planes=np.array(planes, dtype=float)))
+    planes = np.array(planes, dtype=float)
+    fluid[:, 0] += offset_x_m
+    bnd[:, 0] += offset_x_m
+    planes[:, 0] += offset_x_m
+    lo[0] += offset_x_m
+    hi[0] += offset_x_m
+    return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * DX**dim, bnd, lo, hi, walls=Walls(planes=planes))
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -181,3 +187,49 @@ def test_pair_symmetry_gives_the_full_list_results(physics, dim, variant):
         scale = np.abs(ref).max()
         assert scale > 0.0, key
         np.testing.assert_allclose(half[key], ref, rtol=1e-10, atol=1e-12 * scale, err_msg=key)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("variant", ["sps_lagged_delta", "av"])
+def test_single_precision_record_keeps_double_precision_results(physics, dim, variant):
+    """The float32 record (cell-relative positions, every other column rounded, arithmetic in
+    float64) against the float64 record on one disturbed state of a tank moved 1 000 m along x.
+
+    Tolerance: every stored value carries a relative rounding u = 2^-24 = 6e-8; a pair term uses
+    about 10 of them, the pressure pair terms reach P/(ρh) ≈ 10x the net acceleration scale, and
+    N = 30 (2D) to 100 (3D) pairs add with random signs (√N ≤ 10): 10 · 10 · 10 · u = 6e-5 of
+    max|field| for the momentum and density rates.  Absolute float32 positions 1 000 m from the
+    origin carry 6e-5 m rounding (3e-3 dx), a 1e-2 error in r_ab/h that breaks this bound by orders
+    of magnitude, so the test fails unless positions are stored relative to their cells."""
+    physics = dict(physics)
+    physics["sps"] = dict(physics["sps"])
+    if variant == "av":
+        physics["sps"]["enabled"] = False
+        physics["artificial_viscosity_alpha"] = 0.05
+    else:
+        physics["sps"]["coupling"] = "lagged"
+        physics["delta_sph_coefficient"] = 0.1
+    rng = np.random.default_rng(11 + dim)
+    out = {}
+    for precision in ("float64", "float32"):
+        physics["record_precision"] = precision
+        sim = _tank(physics, dim, "analytic", width=0.2, depth=0.12, offset_x_m=1000.0)
+        if not out:
+            out["vel0"] = rng.normal(scale=0.1, size=sim.vel.shape)
+            out["factor"] = 1.0 + rng.normal(scale=1e-3, size=sim.rho.shape)
+        sim.vel[:] = out["vel0"]
+        sim.rho *= out["factor"]
+        sim.rebuild()
+        assert sim.record.dtype == np.dtype(precision)
+        sim.evaluate(sim.pos, sim.vel, sim.rho)
+        sim.evaluate(sim.pos, sim.vel, sim.rho)  # lagged: τ of this state
+        order = np.argsort(sim.ids)
+        out[precision] = {k: v[order].copy() for k, v in
+                          {"acc": sim.acc, "drho": sim.drho, "tau": sim.tau, "nu_t": sim.nu_t}.items() if v.size}
+        out[precision]["max_mu"] = np.array([sim.max_mu.max()])
+    ref, single = out["float64"], out["float32"]
+    for key, values in ref.items():
+        scale = np.abs(values).max()
+        assert scale > 0.0, key
+        np.testing.assert_allclose(single[key], values, rtol=0.0, atol=6e-5 * scale, err_msg=key)
+    assert not np.array_equal(single["acc"], ref["acc"])  # the float32 path really ran

@@ -410,6 +410,16 @@ properties:
           (the reference; same results to round-off, about twice the list memory and pair work).
         type: boolean
         default: true
+      record_precision:
+        description: >-
+          Storage precision of the packed per-particle record the fluid-fluid pair pass gathers
+          (positions, velocities, mass, density, P/rho^2, sound speed, SPS tau/rho^2).  float64 = the
+          reference; float32 = GPUSPH-style single-precision storage with positions relative to their
+          cell's corner (rounding <= cell side x 2^-24, 4e-9 m at 0.04 m spacing); the arithmetic
+          and the state stay float64.
+        type: string
+        enum: [float64, float32]
+        default: float64
       limits:
         description: Failure detectors (methods.md section 12).
         type: object

@@ -207,25 +207,59 @@ R_X, R_Y, R_Z, R_U, R_V, R_W, R_M, R_RHO, R_P, R_C = 0, 1, 2, 3, 4, 5, 6, 7, 8, 
 R_TAU = 10          # τ/ρ² xx xy xz yy yz zz in columns 10..15 (only when SPS is on)
 RECORD_WIDTH = 16   # with SPS: 16 doubles = two 64-byte cache lines per particle
 RECORD_WIDTH_NO_SPS = 10
+CELL_COLUMNS = 3    # single-precision record: the cell's integer coordinates (ix, iy, iz) follow
+
+
+def record_layout(use_sps: bool, single_precision: bool) -> tuple[int, int, type]:
+    """(width, cell column or −1, dtype) of the record :func:`pack_state` fills.
+
+    Double precision: absolute positions, 80 B (no SPS) or 128 B per particle.  Single precision
+    (issue 7, GPUSPH's storage): positions relative to the corner of the particle's cell, the
+    cell's integer coordinates in three more columns (exact in float32 below 2^24 cells), every
+    other column rounded to float32: 52 B or 76 B per particle.  Rounding of the cell-relative
+    position ≤ L·2^-24 for a cell of side L (4e-9 m for L = 0.06 m), against |x|·2^-24 for an
+    absolute float32 position (1.4e-6 m at 24 m from the origin).
+    """
+    width = RECORD_WIDTH if use_sps else RECORD_WIDTH_NO_SPS
+    if single_precision:
+        return width + CELL_COLUMNS, width, np.float32
+    return width, -1, np.float64
 
 
 @njit(cache=True, parallel=True)
 def pack_state(positions, velocities, densities, masses, stress_over_rho2, reference_density,
-               reference_sound_speed, stiffness_b, gamma, use_sps, record):
+               reference_sound_speed, stiffness_b, gamma, use_sps, cell_column, cell_origin, cell_size,
+               record):
     """Everything a neighbour reads of particle b, in one row: x y z u v w m ρ P/ρ² c [τ/ρ²(6) with SPS].
 
     P = B[(ρ/ρ0)^γ − 1] and c = c0 (ρ/ρ0)^((γ−1)/2) (methods.md §2) are evaluated once per particle
     here instead of once per pair, and the gather in :func:`interactions` touches one contiguous
     row per neighbour instead of six arrays.  2D positions (x, z) go to columns x, z (y = 0).
+    With ``cell_column`` ≥ 0 (the single-precision record of :func:`record_layout`) x y z hold
+    x − (origin + i L) for the cell i = ⌊(x − origin)/L⌋ of side L = ``cell_size``, and columns
+    ``cell_column`` .. +2 hold i (as exact floats); the record's dtype sets the storage precision.
     """
     n, dim = positions.shape
     half_gm1 = 0.5 * (gamma - 1.0)
+    ox = cell_origin[0]
+    oy = cell_origin[1] if dim == 3 else 0.0
+    oz = cell_origin[dim - 1]
     for a in prange(n):
         xa, ya, za = _components(positions, a, dim)
         ua, va, wa = _components(velocities, a, dim)
         rho = densities[a]
         ratio = rho / reference_density
         p = stiffness_b * (ratio ** gamma - 1.0)
+        if cell_column >= 0:
+            ix = math.floor((xa - ox) / cell_size)
+            iy = math.floor((ya - oy) / cell_size) if dim == 3 else 0.0
+            iz = math.floor((za - oz) / cell_size)
+            xa -= ox + ix * cell_size
+            ya -= oy + iy * cell_size if dim == 3 else 0.0
+            za -= oz + iz * cell_size
+            record[a, cell_column] = ix
+            record[a, cell_column + 1] = iy
+            record[a, cell_column + 2] = iz
         record[a, R_X] = xa
         record[a, R_Y] = ya
         record[a, R_Z] = za
@@ -387,9 +421,12 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
                         smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
                         stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
                         delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
-                        still_water_level, boundary_depth_floor,
+                        still_water_level, boundary_depth_floor, cell_column, cell_origin, cell_size,
                         acceleration, density_rate, max_mu, strain_out):
-    """The pair sums of :func:`interactions` for the blocks of one colour (0 even, 1 odd)."""
+    """The pair sums of :func:`interactions` for the blocks of one colour (0 even, 1 odd).
+
+    Every record value is read into a float64 (``float(...)``): a single-precision record is
+    storage only, the arithmetic stays double."""
     h = smoothing_length
     support2 = 4.0 * h * h
     eta2 = 0.01 * h * h
@@ -403,28 +440,37 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
     gather_grad = use_sps and sps_lagged
     hydro_factor = reference_density * gravity / stiffness_b
     zi = dim - 1
+    cell_relative = cell_column >= 0
+    ox = cell_origin[0]
+    oy = cell_origin[1] if dim == 3 else 0.0
+    oz = cell_origin[dim - 1]
     n_blocks = block_start.size - 1
     for jb in prange((n_blocks - colour + 1) // 2):
         blk = 2 * jb + colour
         for a in range(block_start[blk], block_start[blk + 1]):
-            xa = record[a, R_X]
-            ya = record[a, R_Y]
-            za = record[a, R_Z]
-            ua = record[a, R_U]
-            va = record[a, R_V]
-            wa = record[a, R_W]
-            m_a = record[a, R_M]
-            rho_a = record[a, R_RHO]
-            pa_term = record[a, R_P]
-            c_a = record[a, R_C]
+            xa = float(record[a, R_X])
+            ya = float(record[a, R_Y])
+            za = float(record[a, R_Z])
+            cxa = cya = cza = 0.0
+            if cell_relative:
+                cxa = float(record[a, cell_column])
+                cya = float(record[a, cell_column + 1])
+                cza = float(record[a, cell_column + 2])
+            ua = float(record[a, R_U])
+            va = float(record[a, R_V])
+            wa = float(record[a, R_W])
+            m_a = float(record[a, R_M])
+            rho_a = float(record[a, R_RHO])
+            pa_term = float(record[a, R_P])
+            c_a = float(record[a, R_C])
             txx = txy = txz = tyy = tyz = tzz = 0.0
             if use_sps:  # the record has no τ columns without SPS
-                txx = record[a, R_TAU + XX]
-                txy = record[a, R_TAU + XY]
-                txz = record[a, R_TAU + XZ]
-                tyy = record[a, R_TAU + YY]
-                tyz = record[a, R_TAU + YZ]
-                tzz = record[a, R_TAU + ZZ]
+                txx = float(record[a, R_TAU + XX])
+                txy = float(record[a, R_TAU + XY])
+                txz = float(record[a, R_TAU + XZ])
+                tyy = float(record[a, R_TAU + YY])
+                tyz = float(record[a, R_TAU + YZ])
+                tzz = float(record[a, R_TAU + ZZ])
             vol_a = m_a / rho_a
             ax = 0.0
             ay = 0.0
@@ -434,9 +480,13 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
             sxx = syy = szz = sxy = sxz = syz = 0.0
             for k in range(nbr_start[a], nbr_start[a + 1]):
                 b = nbr_index[k]
-                rx = xa - record[b, R_X]
-                ry = ya - record[b, R_Y]
-                rz = za - record[b, R_Z]
+                rx = xa - float(record[b, R_X])
+                ry = ya - float(record[b, R_Y])
+                rz = za - float(record[b, R_Z])
+                if cell_relative:  # r_ab = (i_a − i_b) L + (s_a − s_b), both offsets exact in float64
+                    rx += (cxa - float(record[b, cell_column])) * cell_size
+                    ry += (cya - float(record[b, cell_column + 1])) * cell_size
+                    rz += (cza - float(record[b, cell_column + 2])) * cell_size
                 r2 = rx * rx + ry * ry + rz * rz
                 if r2 >= support2:
                     continue
@@ -446,15 +496,15 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
                 gx = f * rx
                 gy = f * ry
                 gz = f * rz
-                vx = ua - record[b, R_U]
-                vy = va - record[b, R_V]
-                vz = wa - record[b, R_W]
-                m_b = record[b, R_M]
-                rho_b = record[b, R_RHO]
+                vx = ua - float(record[b, R_U])
+                vy = va - float(record[b, R_V])
+                vz = wa - float(record[b, R_W])
+                m_b = float(record[b, R_M])
+                rho_b = float(record[b, R_RHO])
                 v_dot_grad = vx * gx + vy * gy + vz * gz
                 inv_r2e = 1.0 / (r2 + eta2)
                 inv_rho_sum = 1.0 / (rho_a + rho_b)
-                p_term = pa_term + record[b, R_P]
+                p_term = pa_term + float(record[b, R_P])
                 r_dot_grad = rx * gx + ry * gy + rz * gz
                 visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
                 v_dot_r = vx * rx + vy * ry + vz * rz
@@ -463,17 +513,17 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
                     mu_max = mu
                 if use_av and v_dot_r < 0.0:
                     # Π_ab = −α c̄ μ_ab / ρ̄ = α c̄ |μ_ab| / ρ̄, c̄ = (c_a + c_b)/2, ρ̄ = (ρ_a + ρ_b)/2 (μ_ab < 0)
-                    p_term += artificial_viscosity_alpha * (c_a + record[b, R_C]) * mu * inv_rho_sum
+                    p_term += artificial_viscosity_alpha * (c_a + float(record[b, R_C])) * mu * inv_rho_sum
                 fx = visc * vx - p_term * gx
                 fy = visc * vy - p_term * gy
                 fz = visc * vz - p_term * gz
                 if use_sps:
-                    pxx = txx + record[b, R_TAU + XX]
-                    pxy = txy + record[b, R_TAU + XY]
-                    pxz = txz + record[b, R_TAU + XZ]
-                    pyy = tyy + record[b, R_TAU + YY]
-                    pyz = tyz + record[b, R_TAU + YZ]
-                    pzz = tzz + record[b, R_TAU + ZZ]
+                    pxx = txx + float(record[b, R_TAU + XX])
+                    pxy = txy + float(record[b, R_TAU + XY])
+                    pxz = txz + float(record[b, R_TAU + XZ])
+                    pyy = tyy + float(record[b, R_TAU + YY])
+                    pyz = tyz + float(record[b, R_TAU + YZ])
+                    pzz = tzz + float(record[b, R_TAU + ZZ])
                     fx += pxx * gx + pxy * gy + pxz * gz
                     fy += pxy * gx + pyy * gy + pyz * gz
                     fz += pxz * gx + pyz * gy + pzz * gz
@@ -505,6 +555,10 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
                     density_rate[b] += db
                     if gather_grad:
                         _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
+            if cell_relative:  # the walls need the absolute position
+                xa += ox + cxa * cell_size
+                ya += oy + cya * cell_size
+                za += oz + cza * cell_size
             if boundary_uniform_depth > 0.0:
                 k_over_beta = boundary_scale * boundary_uniform_depth
             else:
@@ -549,7 +603,8 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
                  isotropic_constant, filter_width, artificial_viscosity_alpha,
                  delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
                  still_water_level, boundary_depth_floor,
-                 acceleration, density_rate, max_mu, stress_over_rho2_out, eddy_viscosity_out):
+                 acceleration, density_rate, max_mu, stress_over_rho2_out, eddy_viscosity_out,
+                 cell_column=-1, cell_origin=None, cell_size=1.0):
     """Momentum and continuity for every fluid particle (methods.md §3-4), one pass over the pairs.
 
     dρ_a/dt = Σ_b m_b v_ab·∇_a W_ab  [+ δ-SPH: 2δ h c0 Σ_b V_b (ρ_b − ρ_a − ρ^H_ab)(r_ba·∇_a W_ab)/(r² + η²)]
@@ -571,6 +626,8 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     With ``sps_lagged`` the same pass also sums the strain rate S_ij = ½(∂_j u_i + ∂_i u_j) from
     (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j and writes the SPS stress τ/ρ² and ν_t of
     this state (formula of :func:`sps_stress`) for the *next* evaluation (one neighbour pass fewer).
+    ``cell_column``, ``cell_origin``, ``cell_size``: the single-precision record's cell-relative
+    positions (:func:`pack_state`; −1 = absolute positions).
     Also returns ``max_mu``: max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) over the pairs listed under a (a
     half list lists each pair once, so the maximum over particles is the maximum over all pairs,
     which is all the time step needs).
@@ -586,7 +643,8 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
             smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
             stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
             delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
-            still_water_level, boundary_depth_floor,
+            still_water_level, boundary_depth_floor, cell_column,
+            np.zeros(dim) if cell_origin is None else np.asarray(cell_origin, dtype=np.float64), float(cell_size),
             acceleration, density_rate, max_mu, stress_over_rho2_out)
     _by_colour(_interaction_blocks, args)
     if gather_grad:

@@ -86,6 +86,7 @@ class SolverSettings:
     wall_min_distance_ratio: float = 0.05
     sps_coupling: str = "prepass"
     pair_symmetry: bool = True
+    record_precision: str = "float64"
 
     @classmethod
     def from_config(cls, physics: dict, dim: int, particle_spacing_m: float, depth_m: float,
@@ -123,6 +124,7 @@ class SolverSettings:
             wall_min_distance_ratio=physics.get("wall_min_distance_ratio", 0.05),
             sps_coupling=physics.get("sps", {}).get("coupling", "prepass"),
             pair_symmetry=bool(physics.get("pair_symmetry", True)),
+            record_precision=str(physics.get("record_precision", "float64")),
             shepard_interval_steps=int(physics["shepard_interval_steps"]),
             integrator=physics["integrator"], cfl_factor=physics["cfl_factor"],
             neighbour_rebuild_interval_steps=int(physics["neighbour_rebuild_interval_steps"]),
@@ -239,7 +241,11 @@ class Simulation:
         n_sps = n if s.sps_enabled else 0  # no SPS storage when SPS is off
         self.tau = np.zeros((n_sps, 6))
         self.nu_t = np.zeros(n_sps)
-        self.record = np.zeros((n, forces.RECORD_WIDTH if s.sps_enabled else forces.RECORD_WIDTH_NO_SPS))
+        if s.record_precision not in ("float64", "float32"):
+            raise ValueError(f"physics.record_precision is {s.record_precision!r}; allowed: float64, float32")
+        width, self._cell_column, record_dtype = forces.record_layout(s.sps_enabled,
+                                                                      s.record_precision == "float32")
+        self.record = np.zeros((n, width), dtype=record_dtype)
         self._no_planes = np.zeros((0, 2 * d))
         self._no_bed = np.zeros((1, 1))
         self._no_table = np.zeros(1)
@@ -271,13 +277,13 @@ class Simulation:
         if not np.array_equal(order, np.arange(order.size)):
             # gather through the packed record's memory (rewritten by every force pass) instead of a
             # new array per field: the rebuild's peak memory stays at the steady state's
-            scratch = self.record.reshape(-1)
+            scratch = self.record.reshape(-1).view(np.uint8)
             for name in ("pos", "vel", "rho", "mass", "ids", "vel_prev", "rho_prev", "tau", "nu_t"):
                 arr = getattr(self, name)
                 if arr is None or arr.shape[0] != order.size:
                     continue
-                if arr.dtype.itemsize == 8 and arr.size <= scratch.size and arr.flags.c_contiguous:
-                    gathered = scratch[:arr.size].view(arr.dtype).reshape(arr.shape)
+                if arr.dtype.itemsize == 8 and arr.nbytes <= scratch.size and arr.flags.c_contiguous:
+                    gathered = scratch[:arr.nbytes].view(arr.dtype).reshape(arr.shape)
                     np.take(arr, order, axis=0, out=gathered)
                     arr[...] = gathered
                 else:
@@ -356,7 +362,7 @@ class Simulation:
         h = s.smoothing_length_m
         forces.pack_state(pos, vel, rho, self.mass, self.tau, s.reference_density_kg_m3,
                           s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent, s.sps_enabled,
-                          self.record)
+                          self._cell_column, self.grid.origin_m, self.grid.cell_size_m, self.record)
         if self.analytic_walls and include_boundaries:
             planes, bed, table = self._current_planes(), self.walls.bed_heights, self.wall_table
         else:
@@ -376,7 +382,8 @@ class Simulation:
                             s.sps_coupling == "lagged", s.smagorinsky_constant, s.isotropic_constant,
                             s.particle_spacing_m, s.artificial_viscosity_alpha, s.delta_sph_coefficient,
                             s.gravity_m_s2, s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
-                            s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t)
+                            s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t,
+                            self._cell_column, self.grid.origin_m, self.grid.cell_size_m)
 
     def _cfl_dt(self) -> float:
         s = self.settings
