@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange, set_parallel_chunksize
+from numba import get_num_threads, njit, prange
 
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
 
@@ -130,56 +130,60 @@ def _finish_sps_rows(stress_over_rho2, densities, dim, cs_delta2, ci_delta2, edd
 
 
 def _by_colour(block_kernel, args):
-    """Run ``block_kernel(colour, *args)`` for the even blocks, then the odd ones.
+    """Run ``block_kernel(colour, n_threads, *args)`` for the even blocks, then the odd ones.
 
-    Blocks differ in cost (free surface, walls), so each thread takes one block at a time
-    (Numba's dynamic chunk size 1, set for these two calls only)."""
-    previous = set_parallel_chunksize(1)
-    try:
-        block_kernel(0, *args)
-        block_kernel(1, *args)
-    finally:
-        set_parallel_chunksize(previous)
+    Inside a kernel each thread takes one part, the blocks of a colour dealt round-robin (part p
+    runs blocks p, p + P, p + 2P, ... of P = numba.get_num_threads()): block costs vary smoothly
+    along the cell order (deep water offshore, a thin layer on the beach), so every part gets the
+    same mix, and blocks 2j and 2j + 1 (which the even block writes into) run on the same thread.
+    Numba's own split of a prange is contiguous and ignored ``set_parallel_chunksize`` here: on the
+    0.04 m scene its halves held 70 % and 30 % of the pair work (2 threads: ×1.3 instead of ×2)."""
+    n_threads = get_num_threads()  # read here: a jitted get_num_threads() defeats Numba's cache
+    block_kernel(0, n_threads, *args)
+    block_kernel(1, n_threads, *args)
 
 
 @njit(cache=True, parallel=True)
-def _sps_blocks(colour, positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
+def _sps_blocks(colour, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
                 symmetric, smoothing_length, normalisation, strain):
     """Strain-rate sums of :func:`sps_stress` for the blocks of one colour."""
     dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
     n_blocks = block_start.size - 1
-    for jb in prange((n_blocks - colour + 1) // 2):
-        blk = 2 * jb + colour
-        for a in range(block_start[blk], block_start[blk + 1]):
-            xa, ya, za = _components(positions, a, dim)
-            ua, va, wa = _components(velocities, a, dim)
-            vol_a = masses[a] / densities[a]
-            sxx = syy = szz = sxy = sxz = syz = 0.0
-            for k in range(nbr_start[a], nbr_start[a + 1]):
-                b = nbr_index[k]
-                rx, ry, rz, r2 = _separation(xa, ya, za, positions, b, dim)
-                if r2 >= support2:
-                    continue
-                f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
-                ub, vb, wb = _components(velocities, b, dim)
-                vx = ua - ub
-                vy = va - vb
-                vz = wa - wb
-                gx = f * rx
-                gy = f * ry
-                gz = f * rz
-                vol_b = masses[b] / densities[b]
-                sxx -= vol_b * vx * gx
-                syy -= vol_b * vy * gy
-                szz -= vol_b * vz * gz
-                sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
-                sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
-                syz -= 0.5 * vol_b * (vy * gz + vz * gy)
-                if symmetric:
-                    _add_strain(strain, b, vol_a, vx, vy, vz, gx, gy, gz)
-            _add_strain_sum(strain, a, sxx, sxy, sxz, syy, syz, szz)
+    n_jb = (n_blocks - colour + 1) // 2
+    n_parts = min(n_threads, max(n_jb, 1))
+    for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
+        for jb in range(part, n_jb, n_parts):
+            blk = 2 * jb + colour
+            for a in range(block_start[blk], block_start[blk + 1]):
+                xa, ya, za = _components(positions, a, dim)
+                ua, va, wa = _components(velocities, a, dim)
+                vol_a = masses[a] / densities[a]
+                sxx = syy = szz = sxy = sxz = syz = 0.0
+                for k in range(nbr_start[a], nbr_start[a + 1]):
+                    b = nbr_index[k]
+                    rx, ry, rz, r2 = _separation(xa, ya, za, positions, b, dim)
+                    if r2 >= support2:
+                        continue
+                    f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
+                    ub, vb, wb = _components(velocities, b, dim)
+                    vx = ua - ub
+                    vy = va - vb
+                    vz = wa - wb
+                    gx = f * rx
+                    gy = f * ry
+                    gz = f * rz
+                    vol_b = masses[b] / densities[b]
+                    sxx -= vol_b * vx * gx
+                    syy -= vol_b * vy * gy
+                    szz -= vol_b * vz * gz
+                    sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
+                    sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
+                    syz -= 0.5 * vol_b * (vy * gz + vz * gy)
+                    if symmetric:
+                        _add_strain(strain, b, vol_a, vx, vy, vz, gx, gy, gz)
+                _add_strain_sum(strain, a, sxx, sxy, sxz, syy, syz, szz)
 
 
 def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, block_start, symmetric,
@@ -414,7 +418,7 @@ def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_orig
 
 
 @njit(cache=True, parallel=True, fastmath={"contract", "arcp", "nsz", "reassoc"})
-def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, symmetric,
+def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, block_start, symmetric,
                         fixed_boundary_positions, fixed_start, fixed_index,
                         moving_boundary_positions, moving_start, moving_index,
                         planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
@@ -445,153 +449,156 @@ def _interaction_blocks(colour, record, dim, nbr_start, nbr_index, block_start, 
     oy = cell_origin[1] if dim == 3 else 0.0
     oz = cell_origin[dim - 1]
     n_blocks = block_start.size - 1
-    for jb in prange((n_blocks - colour + 1) // 2):
-        blk = 2 * jb + colour
-        for a in range(block_start[blk], block_start[blk + 1]):
-            xa = float(record[a, R_X])
-            ya = float(record[a, R_Y])
-            za = float(record[a, R_Z])
-            cxa = cya = cza = 0.0
-            if cell_relative:
-                cxa = float(record[a, cell_column])
-                cya = float(record[a, cell_column + 1])
-                cza = float(record[a, cell_column + 2])
-            ua = float(record[a, R_U])
-            va = float(record[a, R_V])
-            wa = float(record[a, R_W])
-            m_a = float(record[a, R_M])
-            rho_a = float(record[a, R_RHO])
-            pa_term = float(record[a, R_P])
-            c_a = float(record[a, R_C])
-            txx = txy = txz = tyy = tyz = tzz = 0.0
-            if use_sps:  # the record has no τ columns without SPS
-                txx = float(record[a, R_TAU + XX])
-                txy = float(record[a, R_TAU + XY])
-                txz = float(record[a, R_TAU + XZ])
-                tyy = float(record[a, R_TAU + YY])
-                tyz = float(record[a, R_TAU + YZ])
-                tzz = float(record[a, R_TAU + ZZ])
-            vol_a = m_a / rho_a
-            ax = 0.0
-            ay = 0.0
-            az = 0.0
-            drho = 0.0
-            mu_max = 0.0
-            sxx = syy = szz = sxy = sxz = syz = 0.0
-            for k in range(nbr_start[a], nbr_start[a + 1]):
-                b = nbr_index[k]
-                rx = xa - float(record[b, R_X])
-                ry = ya - float(record[b, R_Y])
-                rz = za - float(record[b, R_Z])
-                if cell_relative:  # r_ab = (i_a − i_b) L + (s_a − s_b), both offsets exact in float64
-                    rx += (cxa - float(record[b, cell_column])) * cell_size
-                    ry += (cya - float(record[b, cell_column + 1])) * cell_size
-                    rz += (cza - float(record[b, cell_column + 2])) * cell_size
-                r2 = rx * rx + ry * ry + rz * rz
-                if r2 >= support2:
-                    continue
-                q = math.sqrt(r2) * inv_h
-                t = 1.0 - 0.5 * q
-                f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
-                gx = f * rx
-                gy = f * ry
-                gz = f * rz
-                vx = ua - float(record[b, R_U])
-                vy = va - float(record[b, R_V])
-                vz = wa - float(record[b, R_W])
-                m_b = float(record[b, R_M])
-                rho_b = float(record[b, R_RHO])
-                v_dot_grad = vx * gx + vy * gy + vz * gz
-                inv_r2e = 1.0 / (r2 + eta2)
-                inv_rho_sum = 1.0 / (rho_a + rho_b)
-                p_term = pa_term + float(record[b, R_P])
-                r_dot_grad = rx * gx + ry * gy + rz * gz
-                visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
-                v_dot_r = vx * rx + vy * ry + vz * rz
-                mu = abs(h * v_dot_r * inv_r2e)
-                if mu > mu_max:
-                    mu_max = mu
-                if use_av and v_dot_r < 0.0:
-                    # Π_ab = −α c̄ μ_ab / ρ̄ = α c̄ |μ_ab| / ρ̄, c̄ = (c_a + c_b)/2, ρ̄ = (ρ_a + ρ_b)/2 (μ_ab < 0)
-                    p_term += artificial_viscosity_alpha * (c_a + float(record[b, R_C])) * mu * inv_rho_sum
-                fx = visc * vx - p_term * gx
-                fy = visc * vy - p_term * gy
-                fz = visc * vz - p_term * gz
-                if use_sps:
-                    pxx = txx + float(record[b, R_TAU + XX])
-                    pxy = txy + float(record[b, R_TAU + XY])
-                    pxz = txz + float(record[b, R_TAU + XZ])
-                    pyy = tyy + float(record[b, R_TAU + YY])
-                    pyz = tyz + float(record[b, R_TAU + YZ])
-                    pzz = tzz + float(record[b, R_TAU + ZZ])
-                    fx += pxx * gx + pxy * gy + pxz * gz
-                    fy += pxy * gx + pyy * gy + pyz * gz
-                    fz += pxz * gx + pyz * gy + pzz * gz
-                ax += m_b * fx
-                ay += m_b * fy
-                az += m_b * fz
-                drho += m_b * v_dot_grad
-                if use_delta:
-                    rho_h = reference_density * ((1.0 + hydro_factor * rz) ** inv_gamma - 1.0)
-                    # r_ba·∇_a W_ab = −r_dot_grad
-                    drho -= delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * r_dot_grad * inv_r2e
-                if gather_grad:
-                    vol_b = m_b / rho_b
-                    sxx -= vol_b * vx * gx
-                    syy -= vol_b * vy * gy
-                    szz -= vol_b * vz * gz
-                    sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
-                    sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
-                    syz -= 0.5 * vol_b * (vy * gz + vz * gy)
-                if symmetric:
-                    acceleration[b, 0] -= m_a * fx
-                    if dim == 3:
-                        acceleration[b, 1] -= m_a * fy
-                    acceleration[b, zi] -= m_a * fz
-                    db = m_a * v_dot_grad
+    n_jb = (n_blocks - colour + 1) // 2
+    n_parts = min(n_threads, max(n_jb, 1))
+    for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
+        for jb in range(part, n_jb, n_parts):
+            blk = 2 * jb + colour
+            for a in range(block_start[blk], block_start[blk + 1]):
+                xa = float(record[a, R_X])
+                ya = float(record[a, R_Y])
+                za = float(record[a, R_Z])
+                cxa = cya = cza = 0.0
+                if cell_relative:
+                    cxa = float(record[a, cell_column])
+                    cya = float(record[a, cell_column + 1])
+                    cza = float(record[a, cell_column + 2])
+                ua = float(record[a, R_U])
+                va = float(record[a, R_V])
+                wa = float(record[a, R_W])
+                m_a = float(record[a, R_M])
+                rho_a = float(record[a, R_RHO])
+                pa_term = float(record[a, R_P])
+                c_a = float(record[a, R_C])
+                txx = txy = txz = tyy = tyz = tzz = 0.0
+                if use_sps:  # the record has no τ columns without SPS
+                    txx = float(record[a, R_TAU + XX])
+                    txy = float(record[a, R_TAU + XY])
+                    txz = float(record[a, R_TAU + XZ])
+                    tyy = float(record[a, R_TAU + YY])
+                    tyz = float(record[a, R_TAU + YZ])
+                    tzz = float(record[a, R_TAU + ZZ])
+                vol_a = m_a / rho_a
+                ax = 0.0
+                ay = 0.0
+                az = 0.0
+                drho = 0.0
+                mu_max = 0.0
+                sxx = syy = szz = sxy = sxz = syz = 0.0
+                for k in range(nbr_start[a], nbr_start[a + 1]):
+                    b = nbr_index[k]
+                    rx = xa - float(record[b, R_X])
+                    ry = ya - float(record[b, R_Y])
+                    rz = za - float(record[b, R_Z])
+                    if cell_relative:  # r_ab = (i_a − i_b) L + (s_a − s_b), both offsets exact in float64
+                        rx += (cxa - float(record[b, cell_column])) * cell_size
+                        ry += (cya - float(record[b, cell_column + 1])) * cell_size
+                        rz += (cza - float(record[b, cell_column + 2])) * cell_size
+                    r2 = rx * rx + ry * ry + rz * rz
+                    if r2 >= support2:
+                        continue
+                    q = math.sqrt(r2) * inv_h
+                    t = 1.0 - 0.5 * q
+                    f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
+                    gx = f * rx
+                    gy = f * ry
+                    gz = f * rz
+                    vx = ua - float(record[b, R_U])
+                    vy = va - float(record[b, R_V])
+                    vz = wa - float(record[b, R_W])
+                    m_b = float(record[b, R_M])
+                    rho_b = float(record[b, R_RHO])
+                    v_dot_grad = vx * gx + vy * gy + vz * gz
+                    inv_r2e = 1.0 / (r2 + eta2)
+                    inv_rho_sum = 1.0 / (rho_a + rho_b)
+                    p_term = pa_term + float(record[b, R_P])
+                    r_dot_grad = rx * gx + ry * gy + rz * gz
+                    visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
+                    v_dot_r = vx * rx + vy * ry + vz * rz
+                    mu = abs(h * v_dot_r * inv_r2e)
+                    if mu > mu_max:
+                        mu_max = mu
+                    if use_av and v_dot_r < 0.0:
+                        # Π_ab = −α c̄ μ_ab / ρ̄ = α c̄ |μ_ab| / ρ̄, c̄ = (c_a + c_b)/2, ρ̄ = (ρ_a + ρ_b)/2 (μ_ab < 0)
+                        p_term += artificial_viscosity_alpha * (c_a + float(record[b, R_C])) * mu * inv_rho_sum
+                    fx = visc * vx - p_term * gx
+                    fy = visc * vy - p_term * gy
+                    fz = visc * vz - p_term * gz
+                    if use_sps:
+                        pxx = txx + float(record[b, R_TAU + XX])
+                        pxy = txy + float(record[b, R_TAU + XY])
+                        pxz = txz + float(record[b, R_TAU + XZ])
+                        pyy = tyy + float(record[b, R_TAU + YY])
+                        pyz = tyz + float(record[b, R_TAU + YZ])
+                        pzz = tzz + float(record[b, R_TAU + ZZ])
+                        fx += pxx * gx + pxy * gy + pxz * gz
+                        fy += pxy * gx + pyy * gy + pyz * gz
+                        fz += pxz * gx + pyz * gy + pzz * gz
+                    ax += m_b * fx
+                    ay += m_b * fy
+                    az += m_b * fz
+                    drho += m_b * v_dot_grad
                     if use_delta:
-                        rho_h_ba = reference_density * ((1.0 - hydro_factor * rz) ** inv_gamma - 1.0)
-                        db -= delta_factor * vol_a * (rho_a - rho_b - rho_h_ba) * r_dot_grad * inv_r2e
-                    density_rate[b] += db
+                        rho_h = reference_density * ((1.0 + hydro_factor * rz) ** inv_gamma - 1.0)
+                        # r_ba·∇_a W_ab = −r_dot_grad
+                        drho -= delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * r_dot_grad * inv_r2e
                     if gather_grad:
-                        _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
-            if cell_relative:  # the walls need the absolute position
-                xa += ox + cxa * cell_size
-                ya += oy + cya * cell_size
-                za += oz + cza * cell_size
-            if boundary_uniform_depth > 0.0:
-                k_over_beta = boundary_scale * boundary_uniform_depth
-            else:
-                k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
-            for k in range(fixed_start[a], fixed_start[a + 1]):
-                fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
-                                             support2, k_over_beta)
-                ax += fx
-                ay += fy
-                az += fz
-            for k in range(moving_start[a], moving_start[a + 1]):
-                fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
-                                             h, support2, k_over_beta)
-                ax += fx
-                ay += fy
-                az += fz
-            if wall_table.size > 1:
-                fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
-                                             bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
-                                             k_over_beta)
-                ax += fx
-                ay += fy
-                az += fz
-            az -= gravity
-            acceleration[a, 0] += ax
-            if dim == 3:
-                acceleration[a, 1] += ay
-            acceleration[a, zi] += az
-            density_rate[a] += drho
-            if mu_max > max_mu[a]:
-                max_mu[a] = mu_max
-            if gather_grad:
-                _add_strain_sum(strain_out, a, sxx, sxy, sxz, syy, syz, szz)
+                        vol_b = m_b / rho_b
+                        sxx -= vol_b * vx * gx
+                        syy -= vol_b * vy * gy
+                        szz -= vol_b * vz * gz
+                        sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
+                        sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
+                        syz -= 0.5 * vol_b * (vy * gz + vz * gy)
+                    if symmetric:
+                        acceleration[b, 0] -= m_a * fx
+                        if dim == 3:
+                            acceleration[b, 1] -= m_a * fy
+                        acceleration[b, zi] -= m_a * fz
+                        db = m_a * v_dot_grad
+                        if use_delta:
+                            rho_h_ba = reference_density * ((1.0 - hydro_factor * rz) ** inv_gamma - 1.0)
+                            db -= delta_factor * vol_a * (rho_a - rho_b - rho_h_ba) * r_dot_grad * inv_r2e
+                        density_rate[b] += db
+                        if gather_grad:
+                            _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
+                if cell_relative:  # the walls need the absolute position
+                    xa += ox + cxa * cell_size
+                    ya += oy + cya * cell_size
+                    za += oz + cza * cell_size
+                if boundary_uniform_depth > 0.0:
+                    k_over_beta = boundary_scale * boundary_uniform_depth
+                else:
+                    k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
+                for k in range(fixed_start[a], fixed_start[a + 1]):
+                    fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
+                                                 support2, k_over_beta)
+                    ax += fx
+                    ay += fy
+                    az += fz
+                for k in range(moving_start[a], moving_start[a + 1]):
+                    fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
+                                                 h, support2, k_over_beta)
+                    ax += fx
+                    ay += fy
+                    az += fz
+                if wall_table.size > 1:
+                    fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
+                                                 bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
+                                                 k_over_beta)
+                    ax += fx
+                    ay += fy
+                    az += fz
+                az -= gravity
+                acceleration[a, 0] += ax
+                if dim == 3:
+                    acceleration[a, 1] += ay
+                acceleration[a, zi] += az
+                density_rate[a] += drho
+                if mu_max > max_mu[a]:
+                    max_mu[a] = mu_max
+                if gather_grad:
+                    _add_strain_sum(strain_out, a, sxx, sxy, sxz, syy, syz, szz)
 
 
 def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
@@ -652,34 +659,37 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
 
 
 @njit(cache=True, parallel=True)
-def _shepard_blocks(colour, positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
+def _shepard_blocks(colour, n_threads, positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
                     smoothing_length, normalisation, numerator, denominator):
     """Pair sums of :func:`shepard_filter` for the blocks of one colour."""
     dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
     n_blocks = block_start.size - 1
-    for jb in prange((n_blocks - colour + 1) // 2):
-        blk = 2 * jb + colour
-        for a in range(block_start[blk], block_start[blk + 1]):
-            xa, ya, za = _components(positions, a, dim)
-            m_a = masses[a]
-            vol_a = m_a / densities[a]
-            num = 0.0
-            den = 0.0
-            for k in range(nbr_start[a], nbr_start[a + 1]):
-                b = nbr_index[k]
-                r2 = _separation(xa, ya, za, positions, b, dim)[3]
-                if r2 >= support2:
-                    continue
-                w = wendland(math.sqrt(r2), h, normalisation)
-                num += masses[b] * w
-                den += masses[b] / densities[b] * w
-                if symmetric:
-                    numerator[b] += m_a * w
-                    denominator[b] += vol_a * w
-            numerator[a] += num
-            denominator[a] += den
+    n_jb = (n_blocks - colour + 1) // 2
+    n_parts = min(n_threads, max(n_jb, 1))
+    for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
+        for jb in range(part, n_jb, n_parts):
+            blk = 2 * jb + colour
+            for a in range(block_start[blk], block_start[blk + 1]):
+                xa, ya, za = _components(positions, a, dim)
+                m_a = masses[a]
+                vol_a = m_a / densities[a]
+                num = 0.0
+                den = 0.0
+                for k in range(nbr_start[a], nbr_start[a + 1]):
+                    b = nbr_index[k]
+                    r2 = _separation(xa, ya, za, positions, b, dim)[3]
+                    if r2 >= support2:
+                        continue
+                    w = wendland(math.sqrt(r2), h, normalisation)
+                    num += masses[b] * w
+                    den += masses[b] / densities[b] * w
+                    if symmetric:
+                        numerator[b] += m_a * w
+                        denominator[b] += vol_a * w
+                numerator[a] += num
+                denominator[a] += den
 
 
 def shepard_filter(positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
