@@ -113,7 +113,7 @@ def test_hydrostatic_tank(physics, make_tank, record_property):
     assert r["ke_max"] < 0.01 * 0.5 * 1000.0 * G * 0.5**2 * 1.0
 
 
-@pytest.mark.xfail(reason='Open (issue 3): with δ-SPH + α = 0.01 the kinetic energy decays (0.42 → 0.14 J) but the binned pressure is 2.26 % off (criterion 2 %).', strict=False)
+@pytest.mark.xfail(reason='Open (issue 3): with δ-SPH + α = 0.01 the kinetic energy decays (first to last quarter 0.30 → 0.12 J) but the binned pressure is 9.4 % off with the default k_MK = 1.0 (criterion 2 %; docs/validation.md §8.5, §9).', strict=False)
 def test_hydrostatic_tank_kinetic_energy_decays_with_dissipation(physics, make_tank, record_property):
     """With the speed–accuracy study's dissipative options (δ-SPH δ = 0.1, Fourtakas et al. 2019;
     artificial viscosity α = 0.01, the value methods.md recommends for waves) the tank's kinetic
