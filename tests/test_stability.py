@@ -173,10 +173,12 @@ def test_defaults_run_a_long_flume_case(physics, single_thread):
 
 def test_progressive_wave_measures_recover_a_linear_wave():
     """The flume's measures (stability.progressive_wave_measures, used by the Biesel tests and
-    benchmarks/flume_waves.py) on an exact progressive wave eta = a sin(wt - kx), sampled as the
-    flume samples it (T/20, window 11.5-14.5 s, gauges 1.5-14 m): the height is the sampled
-    max - min, which lies between 2a cos(w dt/2) and 2a (|1 - cos(pi/20)| = 1.2 %); the celerity
-    w/k is exact up to the one extra end-point sample of the closed window (bound below)."""
+    benchmarks/flume_waves.py; its celerity is stability.first_harmonic_celerity, which the
+    stability sweep's wave_statistics uses too) on an exact progressive wave eta = a sin(wt - kx),
+    sampled as the flume samples it (T/20, window 11.5-14.5 s, gauges 1.5-14 m): the height is the
+    sampled max - min, which lies between 2a cos(w dt/2) and 2a (|1 - cos(pi/20)| = 1.2 %); the
+    celerity w/k is exact to round-off (a least-squares fit of c0 + a cos wt + b sin wt reproduces a
+    pure first harmonic whatever the samples), also with a dry (NaN) sample left out."""
     a, period, k = 0.05, 1.5, 2.22298
     omega = 2 * math.pi / period
     t = np.arange(0, 14.5 + 1e-9, period / 20)
@@ -184,13 +186,16 @@ def test_progressive_wave_measures_recover_a_linear_wave():
     eta = a * np.sin(omega * t[:, None] - k * x[None, :])
     heights, celerity = stability.progressive_wave_measures(t, eta, x, omega, (11.5, 14.5))
     assert np.all(heights <= 2 * a + 1e-12) and np.all(heights >= 2 * a * math.cos(omega * period / 40) - 1e-12)
-    # 41 samples over 2 periods: the extra one biases each gauge's phase by at most ~1/41 rad, a slope
-    # error below (1/41) / (x span / 2) = 0.004 rad/m, 0.2 % of k
-    assert abs(celerity / (omega / k) - 1.0) < 2e-3
-    # a dry gauge sample (NaN) is left out of the sums: heights stay finite, the celerity barely moves
+    assert abs(celerity / (omega / k) - 1.0) < 1e-9
     eta[160, 3] = np.nan  # t = 12.0 s, inside the window
     heights2, celerity2 = stability.progressive_wave_measures(t, eta, x, omega, (11.5, 14.5))
-    assert np.isfinite(heights2).all() and abs(celerity2 / celerity - 1.0) < 1e-2
+    assert np.isfinite(heights2).all() and abs(celerity2 / (omega / k) - 1.0) < 1e-9
+    # a still-water level offset and a partial window: the constant term absorbs the offset
+    h_mean, celerity3 = stability.wave_statistics(t, eta + 0.5, x, omega, (11.0, 14.2))
+    assert abs(celerity3 / (omega / k) - 1.0) < 1e-9 and abs(h_mean - 2 * a) < 0.02 * 2 * a
+    # a gauge with fewer than 4 finite samples has no phase: no celerity rather than a wrong one
+    eta[:, 5] = np.nan
+    assert math.isnan(stability.first_harmonic_celerity(t, eta, x, omega))
 
 
 @pytest.mark.slow

@@ -277,24 +277,39 @@ class _Gauges:
         pass
 
 
+def first_harmonic_celerity(times_s, eta_m, gauges_x_m, omega_rad_s) -> float:
+    """Phase celerity ω/k [m/s] of a progressive wave recorded at fixed gauges.
+
+    At each gauge j the first harmonic is fitted by least squares, η ≈ c0 + a cos ωt + b sin ωt
+    over the samples given (NaN samples, a dry gauge, left out), so its phase is
+    φ_j = atan2(a, b) (η = A sin(ωt − kx) gives φ = −kx); k = −dφ/dx is the least-squares slope of the
+    unwrapped phases across the gauges.  Returns NaN when a gauge has fewer than 4 finite samples
+    or the fitted k is not positive.  (Serves both the Biesel flume measures and the stability
+    sweep's flume scene.)"""
+    t = np.asarray(times_s, dtype=float)
+    eta = np.asarray(eta_m, dtype=float)
+    phase = []
+    for j in range(eta.shape[1]):
+        ok = np.isfinite(eta[:, j])
+        if ok.sum() < 4:
+            return math.nan
+        basis = np.column_stack([np.ones(ok.sum()), np.cos(omega_rad_s * t[ok]), np.sin(omega_rad_s * t[ok])])
+        coef, *_ = np.linalg.lstsq(basis, eta[ok, j], rcond=None)
+        phase.append(math.atan2(coef[1], coef[2]))
+    k_fit = -np.polyfit(np.asarray(gauges_x_m, dtype=float), np.unwrap(np.asarray(phase)), 1)[0]
+    return float(omega_rad_s / k_fit) if k_fit > 0 else math.nan
+
+
 def progressive_wave_measures(times_s, eta_m, gauges_x_m, omega_rad_s, window_s):
     """(heights [m] per gauge, celerity [m/s]) of a progressive wave recorded at fixed gauges.
 
-    Height: max − min of η over ``window_s`` = (t0, t1) at each gauge.  Celerity: ω/k, with
-    k = −dφ/dx the least-squares slope of the unwrapped first-harmonic phase
-    φ_j = atan2(Σ η cos ωt, Σ η sin ωt) across the gauges (η = a sin(ωt − kx) gives φ = −kx).
-    NaN samples (a dry gauge) are left out of the sums."""
+    Height: max − min of η over ``window_s`` = (t0, t1) at each gauge (NaN samples left out).
+    Celerity: :func:`first_harmonic_celerity` over the same window."""
     t = np.asarray(times_s, dtype=float)
     eta = np.asarray(eta_m, dtype=float)
     w = (t >= window_s[0] - 1e-9) & (t <= window_s[1] + 1e-9)
     heights = np.nanmax(eta[w], axis=0) - np.nanmin(eta[w], axis=0)
-    tw = t[w]
-    phase = []
-    for j in range(eta.shape[1]):
-        e = eta[w, j] - np.nanmean(eta[w, j])
-        phase.append(math.atan2(np.nansum(e * np.cos(omega_rad_s * tw)), np.nansum(e * np.sin(omega_rad_s * tw))))
-    k_fit = -np.polyfit(np.asarray(gauges_x_m, dtype=float), np.unwrap(np.asarray(phase)), 1)[0]
-    return heights, omega_rad_s / k_fit
+    return heights, first_harmonic_celerity(t[w], eta[w], gauges_x_m, omega_rad_s)
 
 
 def run_flume(physics: dict, dx: float, gauges_x, t_window, **flume_kw) -> dict:
@@ -320,7 +335,7 @@ def wave_statistics(times, eta, gauges_x, omega, window):
     Height: crest-to-trough (max − min) in each whole wave period of the window at each gauge,
     averaged over periods and gauges (the particle gauges are noisy; one max − min over the whole
     window is dominated by a single splash).  Celerity: ω/k with k from the x-gradient of the
-    first-harmonic phase (least-squares fit of a0 + a cos ωt + b sin ωt at each gauge)."""
+    first-harmonic phase over those whole periods (:func:`first_harmonic_celerity`)."""
     t = np.asarray(times)
     eta = np.asarray(eta, dtype=float)
     period = 2.0 * math.pi / omega
@@ -338,19 +353,7 @@ def wave_statistics(times, eta, gauges_x, omega, window):
         return math.nan, math.nan
     h_mean = float(np.nanmean(np.asarray(heights)))
     w = (t >= window[0] - 1e-9) & (t <= window[0] + n_periods * period + 1e-9)
-    tw = t[w]
-    phase = []
-    for j in range(len(gauges_x)):
-        e = eta[w, j]
-        ok = np.isfinite(e)
-        if ok.sum() < 4:
-            return h_mean, math.nan
-        A = np.column_stack([np.ones(ok.sum()), np.cos(omega * tw[ok]), np.sin(omega * tw[ok])])
-        coef, *_ = np.linalg.lstsq(A, e[ok], rcond=None)
-        phase.append(math.atan2(coef[1], coef[2]))
-    phase = np.unwrap(np.asarray(phase))
-    k_fit = -np.polyfit(np.asarray(gauges_x, dtype=float), phase, 1)[0]
-    return h_mean, (float(omega / k_fit) if k_fit > 0 else math.nan)
+    return h_mean, first_harmonic_celerity(t[w], eta[w], gauges_x, omega)
 
 
 def _physics_for(base_physics: dict, params: dict) -> dict:
