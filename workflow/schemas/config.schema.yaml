@@ -336,15 +336,18 @@ properties:
       boundary_force_depth:
         description: >-
           Depth D in K = k_MK g D: "uniform" = the scene's still-water depth for every boundary
-          particle (the seed's k = gD); "local" = still-water depth at the boundary particle,
-          SWL - z_k, floored by boundary_depth_floor_ratio [assumed].
+          particle (the seed's k = gD); "local" = still-water depth of the fluid particle,
+          SWL - z_a, floored by boundary_depth_floor_ratio (normal to every wall, but not a
+          potential force: it can feed energy into motion along side walls) [assumed];
+          "wall" = still-water depth of the boundary particle, SWL - z_k, floored the same way
+          (a potential force, with a tangential push up vertical walls).
         type: string
-        enum: [local, uniform]
+        enum: [local, uniform, wall]
         default: local
       boundary_depth_floor_ratio:
         description: >-
-          With boundary_force_depth = local, D is at least this fraction of the scene's still-water
-          depth (dimensionless) [assumed].
+          With boundary_force_depth = local or wall, D is at least this fraction of the scene's
+          still-water depth (dimensionless) [assumed].
         type: number
         default: 0.4
         minimum: 0.0

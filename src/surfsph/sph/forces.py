@@ -355,6 +355,17 @@ def wall_force_profile(dim: int, smoothing_length_m: float, boundary_spacing_m: 
     return np.ascontiguousarray(g), float(step)
 
 
+def wall_potential_profile(force_table, step):
+    """Π(d) = ∫_d^{2h} G(s) ds of :func:`wall_force_profile`'s table (trapezoidal rule on its
+    samples; Π(2h) = 0), the potential per unit K/β of the pre-integrated wall: G = −dΠ/dd.
+    Used by ``boundary_force_depth = wall`` (:func:`_wall_push`)."""
+    g = np.asarray(force_table, dtype=np.float64)
+    segments = 0.5 * (g[1:] + g[:-1]) * step
+    pot = np.zeros_like(g)
+    pot[:-1] = np.cumsum(segments[::-1])[::-1]
+    return np.ascontiguousarray(pot)
+
+
 @njit(cache=True, inline="always")
 def _wall_profile(distance, table, step):
     """Linear interpolation of :func:`wall_force_profile`'s table; d < 0 (behind the wall) uses G(0)."""
@@ -387,9 +398,40 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
 
 
 @njit(cache=True, inline="always")
+def _wall_push(d, nx, ny, nz, dim, wall_table, wall_step, coefficient, depth_at_wall, potential_table,
+               boundary_scale, still_water_level, depth_floor, za):
+    """Force per unit mass of one analytic wall (distance d, unit normal n into the fluid).
+
+    ``local`` / ``uniform``: (K/β) G(d) n with the K/β passed in.  ``wall`` (``depth_at_wall``): the
+    continuum of boundary particles whose strengths K_k/β = s · max(SWL − z_k, floor) (s = k_MK g/β)
+    follow their own depth is the gradient of U = (K(z_f)/β) Π(d), Π(d) = ∫_d^{2h} G, with z_f =
+    z_a − d n_z the foot of a on the wall (exact while K is linear in z over the support):
+    F = −∇U = (K(z_f)/β) G(d) n + s Π(d) (e_z − n_z n) where SWL − z_f > floor (no tangential part
+    where the floor holds K constant)."""
+    if not depth_at_wall:
+        g = coefficient * _wall_profile(d, wall_table, wall_step)
+        return g * nx, g * ny, g * nz
+    depth = still_water_level - (za - max(d, 0.0) * nz)
+    k_over_beta = boundary_scale * max(depth, depth_floor)
+    g = k_over_beta * _wall_profile(d, wall_table, wall_step)
+    fx = g * nx
+    fy = g * ny
+    fz = g * nz
+    if depth > depth_floor:
+        t = boundary_scale * _wall_profile(d, potential_table, wall_step)
+        fx -= t * nz * nx
+        if dim == 3:
+            fy -= t * nz * ny
+        fz += t * (1.0 - nz * nz)
+    return fx, fy, fz
+
+
+@njit(cache=True, inline="always")
 def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
-                    wall_table, wall_step, support, coefficient):
-    """Σ over walls of (K/β) G(d) n: planes (point, unit normal into the fluid) and the bed height field.
+                    wall_table, wall_step, support, coefficient, depth_at_wall, potential_table,
+                    boundary_scale, still_water_level, depth_floor):
+    """Σ over walls of the pre-integrated Monaghan–Kajtar force (:func:`_wall_push`): planes (point,
+    unit normal into the fluid) and the bed height field.
 
     For the bed z_b(x, y) (bilinear on its grid) the normal is n = (−∂_x z_b, −∂_y z_b, 1)/L and the
     distance d = (z − z_b)/L with L = (1 + |∇z_b|²)^½ (exact for a planar facet).
@@ -399,28 +441,26 @@ def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_orig
     fz = 0.0
     for p in range(planes.shape[0]):
         if dim == 3:
-            d = ((xa - planes[p, 0]) * planes[p, 3] + (ya - planes[p, 1]) * planes[p, 4]
-                 + (za - planes[p, 2]) * planes[p, 5])
+            nx, ny, nz = planes[p, 3], planes[p, 4], planes[p, 5]
+            d = (xa - planes[p, 0]) * nx + (ya - planes[p, 1]) * ny + (za - planes[p, 2]) * nz
         else:
-            d = (xa - planes[p, 0]) * planes[p, 2] + (za - planes[p, 1]) * planes[p, 3]
+            nx, ny, nz = planes[p, 2], 0.0, planes[p, 3]
+            d = (xa - planes[p, 0]) * nx + (za - planes[p, 1]) * nz
         if d >= support:
             continue
-        s = coefficient * _wall_profile(d, wall_table, wall_step)
-        if dim == 3:
-            fx += s * planes[p, 3]
-            fy += s * planes[p, 4]
-            fz += s * planes[p, 5]
-        else:
-            fx += s * planes[p, 2]
-            fz += s * planes[p, 3]
-    nx, ny = bed_heights.shape
-    if nx > 1:
+        gx, gy, gz = _wall_push(d, nx, ny, nz, dim, wall_table, wall_step, coefficient, depth_at_wall,
+                                potential_table, boundary_scale, still_water_level, depth_floor, za)
+        fx += gx
+        fy += gy
+        fz += gz
+    nbx, nby = bed_heights.shape
+    if nbx > 1:
         gx = (xa - bed_origin_x) / bed_spacing
-        ix = min(max(int(math.floor(gx)), 0), nx - 2)
+        ix = min(max(int(math.floor(gx)), 0), nbx - 2)
         tx = min(max(gx - ix, 0.0), 1.0)
-        if ny > 1:
+        if nby > 1:
             gy = (ya - bed_origin_y) / bed_spacing
-            iy = min(max(int(math.floor(gy)), 0), ny - 2)
+            iy = min(max(int(math.floor(gy)), 0), nby - 2)
             ty = min(max(gy - iy, 0.0), 1.0)
             z00 = bed_heights[ix, iy]
             z10 = bed_heights[ix + 1, iy]
@@ -436,10 +476,12 @@ def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_orig
         inv_len = 1.0 / math.sqrt(1.0 + sx * sx + sy * sy)
         d = (za - zb) * inv_len
         if d < support:
-            s = coefficient * _wall_profile(d, wall_table, wall_step) * inv_len
-            fx -= s * sx
-            fy -= s * sy
-            fz += s
+            gx, gy, gz = _wall_push(d, -sx * inv_len, -sy * inv_len, inv_len, dim, wall_table, wall_step,
+                                    coefficient, depth_at_wall, potential_table, boundary_scale,
+                                    still_water_level, depth_floor, za)
+            fx += gx
+            fy += gy
+            fz += gz
     return fx, fy, fz
 
 
@@ -451,8 +493,8 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                         smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
                         stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
                         delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
-                        still_water_level, boundary_depth_floor, cell_column, cell_origin, cell_size,
-                        acceleration, density_rate, max_mu, strain_out):
+                        still_water_level, boundary_depth_floor, boundary_depth_at_wall, wall_potential_table,
+                        cell_column, cell_origin, cell_size, acceleration, density_rate, max_mu, strain_out):
     """The pair sums of :func:`interactions` for the blocks of one colour (0 even, 1 odd).
 
     Every record value is read into a float64 (``float(...)``): a single-precision record is
@@ -597,21 +639,30 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                 else:
                     k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
                 for k in range(fixed_start[a], fixed_start[a + 1]):
+                    kb = k_over_beta
+                    if boundary_depth_at_wall:  # K from the boundary particle's depth: a potential force
+                        kb = boundary_scale * max(still_water_level - fixed_boundary_positions[fixed_index[k], zi],
+                                                  boundary_depth_floor)
                     fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
-                                                 support2, k_over_beta)
+                                                 support2, kb)
                     ax += fx
                     ay += fy
                     az += fz
                 for k in range(moving_start[a], moving_start[a + 1]):
+                    kb = k_over_beta
+                    if boundary_depth_at_wall:
+                        kb = boundary_scale * max(still_water_level - moving_boundary_positions[moving_index[k], zi],
+                                                  boundary_depth_floor)
                     fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
-                                                 h, support2, k_over_beta)
+                                                 h, support2, kb)
                     ax += fx
                     ay += fy
                     az += fz
                 if wall_table.size > 1:
                     fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
                                                  bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
-                                                 k_over_beta)
+                                                 k_over_beta, boundary_depth_at_wall, wall_potential_table,
+                                                 boundary_scale, still_water_level, boundary_depth_floor)
                     ax += fx
                     ay += fy
                     az += fz
@@ -637,7 +688,8 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
                  delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
                  still_water_level, boundary_depth_floor,
                  acceleration, density_rate, max_mu, stress_over_rho2_out, eddy_viscosity_out,
-                 cell_column=-1, cell_origin=None, cell_size=1.0):
+                 cell_column=-1, cell_origin=None, cell_size=1.0, boundary_depth_at_wall=False,
+                 wall_potential_table=None):
     """Momentum and continuity for every fluid particle (methods.md §3-4), one pass over the pairs.
 
     dρ_a/dt = Σ_b m_b v_ab·∇_a W_ab  [+ δ-SPH: 2δ h c0 Σ_b V_b (ρ_b − ρ_a − ρ^H_ab)(r_ba·∇_a W_ab)/(r² + η²)]
@@ -652,7 +704,12 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     any thread count.  Without ``symmetric`` the list is full and each particle gathers.
     ``record`` is :func:`pack_state`'s table.  Boundary force scale K/β = boundary_scale · D with
     boundary_scale = k_MK g/β and D the scene's depth (``boundary_uniform_depth`` > 0: the seed's
-    k = gD) or, when it is 0, the fluid particle's own still-water depth max(SWL − z_a, floor).
+    k = gD) or, when it is 0, the fluid particle's own still-water depth max(SWL − z_a, floor)
+    (``local``: the force stays normal to a wall, but it is not a potential force: K(z_a) G(d)
+    has a curl, so a closed path along a side wall gains work), or with ``boundary_depth_at_wall``
+    the boundary particle's, max(SWL − z_k, floor) (``wall``: a sum of central forces of fixed
+    strength, so a potential force, at the price of a tangential component along vertical walls;
+    analytic walls add it from ``wall_potential_table``, see :func:`_analytic_walls`).
     Walls act either as particles (the fixed and moving lists) or analytically (``planes`` and the
     bed height field with the pre-integrated profile ``wall_table``; empty arrays switch them off).
     ρ^H_ab = ρ0[(1 + ρ0 g z_ab / B)^(1/γ) − 1] (Fourtakas et al. 2019 hydrostatic correction).
@@ -676,7 +733,8 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
             smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
             stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
             delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
-            still_water_level, boundary_depth_floor, cell_column,
+            still_water_level, boundary_depth_floor, bool(boundary_depth_at_wall),
+            np.zeros(1) if wall_potential_table is None else wall_potential_table, cell_column,
             np.zeros(dim) if cell_origin is None else np.asarray(cell_origin, dtype=np.float64), float(cell_size),
             acceleration, density_rate, max_mu, stress_over_rho2_out)
     _by_colour(_interaction_blocks, args)

@@ -44,6 +44,8 @@ def _return_large_frees_to_the_os() -> bool:
 #: smallest particle block of the pair loops (neighbours.symmetric_blocks); blocks depend on the
 #: neighbour list only, so results do not depend on the thread count
 PAIR_BLOCK_SIZE = 512
+# physics.boundary_force_depth: D in K = k_MK g D (forces.interactions)
+BOUNDARY_FORCE_DEPTHS = ("local", "uniform", "wall")
 
 
 @dataclass
@@ -163,7 +165,9 @@ class SolverSettings:
         """D for ``boundary_force_depth = "uniform"`` (the scene's still-water depth, the seed's
         k = gD); 0 for ``"local"``, where each fluid particle uses its own still-water depth
         max(SWL − z_a, boundary_depth_floor_m): every wall then pushes normal to itself and balances
-        the truncated kernel's hydrostatic deficit at every depth (docs/validation.md)."""
+        the truncated kernel's hydrostatic deficit at every depth (docs/validation.md), but the
+        force is not a potential force; 0 also for ``"wall"``, where each boundary particle (or
+        point of an analytic wall) uses its own depth (a potential force, with a tangential part)."""
         return self.boundary_depth_m if self.boundary_force_depth == "uniform" else 0.0
 
 
@@ -220,8 +224,13 @@ class Simulation:
             self.wall_table, self.wall_step = forces.wall_force_profile(
                 d, s.smoothing_length_m, s.particle_spacing_m / s.boundary_spacing_ratio,
                 s.wall_stiffening_ratio * s.particle_spacing_m, s.wall_min_distance_ratio * s.particle_spacing_m)
+            self.wall_potential_table = forces.wall_potential_profile(self.wall_table, self.wall_step)
         else:
             self.wall_table, self.wall_step = np.zeros(1), 1.0
+            self.wall_potential_table = np.zeros(1)
+        if s.boundary_force_depth not in BOUNDARY_FORCE_DEPTHS:
+            raise ValueError(f"physics.boundary_force_depth is {s.boundary_force_depth!r}; allowed: "
+                             + ", ".join(BOUNDARY_FORCE_DEPTHS))
         # fixed boundary: sorted once, static cell structure
         fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
         order, self.fixed_cell_start = sort_points(fb, self.grid)
@@ -420,7 +429,8 @@ class Simulation:
                             s.particle_spacing_m, s.artificial_viscosity_alpha, s.delta_sph_coefficient,
                             s.gravity_m_s2, s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
                             s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t,
-                            self._cell_column, self.grid.origin_m, self.grid.cell_size_m)
+                            self._cell_column, self.grid.origin_m, self.grid.cell_size_m,
+                            s.boundary_force_depth == "wall", self.wall_potential_table)
         if s.gradient_correction == "kgc":
             self._add_gradient_correction(pos, vel, rho, moments_ready)
 
