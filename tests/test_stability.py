@@ -133,6 +133,34 @@ def test_still_tank_stays_still(physics, cfl):
     assert ke.max() < 2.0 * ke[:quarter].max()
 
 
+@pytest.mark.usefixtures("single_thread")
+@pytest.mark.parametrize("depth_mode", [
+    pytest.param("local", marks=pytest.mark.xfail(
+        reason="Open (issue 3): with the kernel gradient correction the default wall force (K from the fluid "
+               "particle's depth: not a potential force, tests/test_wall_work.py) feeds the tank: kinetic energy "
+               "2.6 -> 14.5 J over 6 s at C = 0.2, growing from the side walls (1.4 of 3.2 J within 0.1 m of them "
+               "at t = 1 s); C = 0.1, delta-SPH 0.1 and Verlet do not stop it (docs/validation.md 3e').",
+        strict=True, raises=AssertionError)),
+    "wall",
+])
+def test_still_tank_stays_still_with_gradient_correction(physics, depth_mode):
+    """The still tank of :func:`test_still_tank_stays_still` (C = 0.2, where the standard gradient
+    passes) with the kernel gradient correction blended in at [0.5, 0.8] (the set-up that passes the
+    slow Biesel flume) and the wall force's depth taken from the fluid particle (``local``, the
+    default) or from the boundary particle (``wall``, a potential force).  Same criteria: the
+    kinetic energy must not grow.  Measured with ``wall``: 2.1 J in the first quarter, 0.9 J in
+    the last."""
+    physics["cfl_factor"] = 0.2
+    physics["boundary_force_depth"] = depth_mode
+    physics["gradient_correction"] = dict(physics["gradient_correction"], mode="kgc", support=[0.5, 0.8])
+    ke, rho_dev = _still_tank_kinetic_energy(physics)
+    quarter = ke.size // 4
+    print(f"\nkgc, {depth_mode}: KE first quarter {ke[:quarter].mean():.3f} J, last quarter "
+          f"{ke[-quarter:].mean():.3f} J, max {ke.max():.3f} J; max |rho/rho0 - 1| {rho_dev:.4f}")
+    assert ke[-quarter:].mean() < ke[:quarter].mean()
+    assert ke.max() < 2.0 * ke[:quarter].max()
+
+
 def test_run_one_classifies_a_failing_point(cfg):
     """The sweep's own path: a failing point becomes an `unstable` row naming the detector and time."""
     import numba
