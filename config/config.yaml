@@ -97,7 +97,7 @@ physics:
   record_precision: float64       # storage of the record the pair pass gathers (issue 7); float32 = cell-relative single precision, arithmetic stays float64
   gradient_correction:            # kernel gradient correction (issue 3 option, off = methods.md; docs/validation.md 3c'')
     mode: none                    # "kgc": corrected pressure gradient and continuity (one more neighbour pass with SPS on, 1.19x)
-    support: [0.75, 0.95]         # [assumed] blend-in between these values of the measure (top layer 0.49, bulk 0.974); [0.5, 0.8] passes the slow Biesel flume
+    support: [0.5, 0.8]           # [assumed] blend-in between these values of the measure (top layer 0.49, bulk 0.974); [0.75, 0.95] fails the slow Biesel flume (H -9.8 %)
     wall_treatment: complement    # [assumed] walls count as fluid continuum in M ("none": fluid neighbours only)
     measure: eigenvalue           # [assumed] smallest eigenvalue of M ("shepard": the Shepard sum; unstable at a wall's contact line)
   limits:

@@ -118,10 +118,11 @@ def test_hydrostatic_tank_with_gradient_correction(physics, make_tank, record_pr
     """The same tank and criteria as :func:`test_hydrostatic_tank` with the kernel gradient correction
     (physics.gradient_correction.mode = kgc) and the wall's force-balance value k_MK = 0.64 (§1 of
     docs/validation.md): the 2.7-3.2 % floor of the standard gradient is its lattice first moment
-    0.974 at h = 1.3 dx (§9), which the correction removes.  Measured: binned pressure 1.70 %
-    (standard gradient at k_MK = 0.64: 3.17 %).  Not the default: k_MK = 0.64 lets the paddle overrun
+    0.974 at h = 1.3 dx (§9), which the correction removes.  Measured: binned pressure 1.21 % with
+    the option's blend-in [0.5, 0.8] (1.70 % with the earlier [0.75, 0.95]; standard gradient at
+    k_MK = 0.64: 3.17 %).  Not the default: k_MK = 0.64 lets the paddle overrun
     the fluid (README assumptions), and at the default 1.0 the wall's lift of the column (7.4 %)
-    remains (8.3 % with the correction)."""
+    remains (9.4 % with the correction)."""
     physics["gradient_correction"] = {"mode": "kgc"}
     physics["boundary_force_coefficient_2d"] = 0.64
     dx = 0.02

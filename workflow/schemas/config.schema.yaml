@@ -447,7 +447,7 @@ properties:
             items: {type: number, minimum: 0.0, maximum: 1.5}
             minItems: 2
             maxItems: 2
-            default: [0.75, 0.95]
+            default: [0.5, 0.8]
           wall_treatment:
             description: >-
               complement = walls and bed count as a continuum of fluid in the correction matrix and

@@ -27,8 +27,10 @@ but their exact weighting is not reproduced here):
   0, 1), μ_a = the smallest eigenvalue of M_a (``measure = eigenvalue``, the default: it also falls
   where the free surface meets a wall, where γ_a with the wall's share does not) or γ_a
   (``measure = shepard``: less damping on the standing wave, but the slow Biesel flume's contact
-  line at the end wall goes unstable at t = 0.16 s).  [μ_0, μ_1] = ``support`` (default [0.75, 0.95];
-  the lattice's top layer has μ = 0.49 and γ = 0.79, the second 0.91 and 1.006, the bulk 0.974 and 1.010).
+  line at the end wall goes unstable at t = 0.16 s).  [μ_0, μ_1] = ``support`` (default [0.5, 0.8],
+  the eighth session's choice: less damping than [0.75, 0.95] on the standing wave and the Biesel flume,
+  docs/validation.md §3c''; the lattice's top layer has μ = 0.49 and γ = 0.79, so it stays uncorrected,
+  the second 0.91 and 1.006, the bulk 0.974 and 1.010).
 * **Symmetric pair gradient.**  ∇̃_a W_ab = ½ (L̃_a + L̃_b) ∇_a W_ab = −∇̃_b W_ba, so the corrected
   pair forces stay equal and opposite (momentum conserved) and the same gradient in the continuity
   equation keeps the pair's work balanced.

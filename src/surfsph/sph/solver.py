@@ -90,7 +90,7 @@ class SolverSettings:
     pair_symmetry: bool = True
     record_precision: str = "float64"
     gradient_correction: str = "none"
-    gradient_correction_support: tuple = (0.75, 0.95)
+    gradient_correction_support: tuple = (0.5, 0.8)
     gradient_correction_walls: str = "complement"
     gradient_correction_measure: str = "eigenvalue"
 
@@ -133,7 +133,7 @@ class SolverSettings:
             pair_symmetry=bool(physics.get("pair_symmetry", True)),
             record_precision=str(physics.get("record_precision", "float64")),
             gradient_correction=str(kgc.get("mode", "none")),
-            gradient_correction_support=tuple(float(v) for v in kgc.get("support", (0.75, 0.95))),
+            gradient_correction_support=tuple(float(v) for v in kgc.get("support", (0.5, 0.8))),
             gradient_correction_walls=str(kgc.get("wall_treatment", "complement")),
             gradient_correction_measure=str(kgc.get("measure", "eigenvalue")),
             shepard_interval_steps=int(physics["shepard_interval_steps"]),
