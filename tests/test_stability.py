@@ -205,7 +205,7 @@ def test_progressive_wave_measures_recover_a_linear_wave():
     stability sweep's wave_statistics uses too) on an exact progressive wave eta = a sin(wt - kx),
     sampled as the flume samples it (T/20, window 11.5-14.5 s, gauges 1.5-14 m): the height is the
     sampled max - min, which lies between 2a cos(w dt/2) and 2a (|1 - cos(pi/20)| = 1.2 %); the
-    celerity w/k is exact to round-off (a least-squares fit of c0 + a cos wt + b sin wt reproduces a
+    celerity w/k is exact to round-off (a least-squares fit of eta0 + a cos wt + b sin wt reproduces a
     pure first harmonic whatever the samples), also with a dry (NaN) sample left out."""
     a, period, k = 0.05, 1.5, 2.22298
     omega = 2 * math.pi / period

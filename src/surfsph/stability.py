@@ -280,7 +280,7 @@ class _Gauges:
 def first_harmonic_celerity(times_s, eta_m, gauges_x_m, omega_rad_s) -> float:
     """Phase celerity ω/k [m/s] of a progressive wave recorded at fixed gauges.
 
-    At each gauge j the first harmonic is fitted by least squares, η ≈ c0 + a cos ωt + b sin ωt
+    At each gauge j the first harmonic is fitted by least squares, η ≈ η0 + a cos ωt + b sin ωt
     over the samples given (NaN samples, a dry gauge, left out), so its phase is
     φ_j = atan2(a, b) (η = A sin(ωt − kx) gives φ = −kx); k = −dφ/dx is the least-squares slope of the
     unwrapped phases across the gauges.  Returns NaN when a gauge has fewer than 4 finite samples
