@@ -6,7 +6,7 @@ acceleration is the wall force plus gravity, and gravity does no work around a l
 rectangle next to a vertical wall and integrate F·dl with Simpson's rule.
 
 * ``wall`` (K from the boundary particle's depth, SWL − z_k): a sum of central forces of fixed
-  strength, so a potential force; the analytic wall's form (forces._wall_push) adds the tangential
+  strength, so a potential force; the analytic wall's form (forces._wall_push_at_depth) adds the tangential
   term −∂U/∂z of U = (K(z_f)/β) Π(d).  The loop's work is zero to round-off.
 * ``uniform`` (one K for every wall): a potential force, zero work.
 * ``local`` (K from the fluid particle's depth, SWL − z_a, the default): F = (K(z_a)/β) G(d) n has

@@ -358,7 +358,7 @@ def wall_force_profile(dim: int, smoothing_length_m: float, boundary_spacing_m: 
 def wall_potential_profile(force_table, step):
     """Π(d) = ∫_d^{2h} G(s) ds of :func:`wall_force_profile`'s table (trapezoidal rule on its
     samples; Π(2h) = 0), the potential per unit K/β of the pre-integrated wall: G = −dΠ/dd.
-    Used by ``boundary_force_depth = wall`` (:func:`_wall_push`)."""
+    Used by ``boundary_force_depth = wall`` (:func:`_wall_push_at_depth`)."""
     g = np.asarray(force_table, dtype=np.float64)
     segments = 0.5 * (g[1:] + g[:-1]) * step
     pot = np.zeros_like(g)
@@ -398,22 +398,84 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
 
 
 @njit(cache=True, inline="always")
-def _wall_push(d, nx, ny, nz, dim, wall_table, wall_step, coefficient, depth_at_wall, potential_table,
-               boundary_scale, still_water_level, depth_floor, za):
-    """Force per unit mass of one analytic wall (distance d, unit normal n into the fluid).
+def _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing):
+    """Bed height z_b and slopes (∂_x z_b, ∂_y z_b) under (xa, ya), bilinear on the bed's grid."""
+    nbx, nby = bed_heights.shape
+    gx = (xa - bed_origin_x) / bed_spacing
+    ix = min(max(int(math.floor(gx)), 0), nbx - 2)
+    tx = min(max(gx - ix, 0.0), 1.0)
+    if nby > 1:
+        gy = (ya - bed_origin_y) / bed_spacing
+        iy = min(max(int(math.floor(gy)), 0), nby - 2)
+        ty = min(max(gy - iy, 0.0), 1.0)
+        z00 = bed_heights[ix, iy]
+        z10 = bed_heights[ix + 1, iy]
+        z01 = bed_heights[ix, iy + 1]
+        z11 = bed_heights[ix + 1, iy + 1]
+        zb = (z00 * (1.0 - tx) + z10 * tx) * (1.0 - ty) + (z01 * (1.0 - tx) + z11 * tx) * ty
+        sx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) / bed_spacing
+        sy = ((z01 - z00) * (1.0 - tx) + (z11 - z10) * tx) / bed_spacing
+    else:
+        zb = bed_heights[ix, 0] * (1.0 - tx) + bed_heights[ix + 1, 0] * tx
+        sx = (bed_heights[ix + 1, 0] - bed_heights[ix, 0]) / bed_spacing
+        sy = 0.0
+    return zb, sx, sy
 
-    ``local`` / ``uniform``: (K/β) G(d) n with the K/β passed in.  ``wall`` (``depth_at_wall``): the
-    continuum of boundary particles whose strengths K_k/β = s · max(SWL − z_k, floor) (s = k_MK g/β)
-    follow their own depth is the gradient of U = (K(z_f)/β) Π(d), Π(d) = ∫_d^{2h} G, with z_f =
-    z_a − d n_z the foot of a on the wall (exact while K is linear in z over the support):
+
+@njit(cache=True, inline="always")
+def _plane_distance(xa, ya, za, planes, p, dim):
+    """Distance of (xa, ya, za) from plane p (point, unit normal into the fluid) and the normal."""
+    if dim == 3:
+        nx, ny, nz = planes[p, 3], planes[p, 4], planes[p, 5]
+        return (xa - planes[p, 0]) * nx + (ya - planes[p, 1]) * ny + (za - planes[p, 2]) * nz, nx, ny, nz
+    nx, nz = planes[p, 2], planes[p, 3]
+    return (xa - planes[p, 0]) * nx + (za - planes[p, 1]) * nz, nx, 0.0, nz
+
+
+@njit(cache=True, inline="always")
+def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                    wall_table, wall_step, support, coefficient):
+    """Σ over walls of (K/β) G(d) n: planes (point, unit normal into the fluid) and the bed height field.
+
+    For the bed z_b(x, y) (bilinear on its grid) the normal is n = (−∂_x z_b, −∂_y z_b, 1)/L and the
+    distance d = (z − z_b)/L with L = (1 + |∇z_b|²)^½ (exact for a planar facet).
+    """
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    for p in range(planes.shape[0]):
+        d, nx, ny, nz = _plane_distance(xa, ya, za, planes, p, dim)
+        if d >= support:
+            continue
+        s = coefficient * _wall_profile(d, wall_table, wall_step)
+        fx += s * nx
+        fy += s * ny
+        fz += s * nz
+    if bed_heights.shape[0] > 1:
+        zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+        inv_len = 1.0 / math.sqrt(1.0 + sx * sx + sy * sy)
+        d = (za - zb) * inv_len
+        if d < support:
+            s = coefficient * _wall_profile(d, wall_table, wall_step) * inv_len
+            fx -= s * sx
+            fy -= s * sy
+            fz += s
+    return fx, fy, fz
+
+
+@njit(cache=True, inline="always")
+def _wall_push_at_depth(d, nx, ny, nz, dim, wall_table, potential_table, wall_step, boundary_scale,
+                        still_water_level, depth_floor, za):
+    """Force per unit mass of one analytic wall (distance d, unit normal n into the fluid) for
+    ``boundary_force_depth = wall``.
+
+    The continuum of boundary particles whose strengths K_k/β = s · max(SWL − z_k, floor)
+    (s = k_MK g/β) follow their own depth is the gradient of U = (K(z_f)/β) Π(d), Π(d) = ∫_d^{2h} G,
+    with z_f = z_a − d n_z the foot of a on the wall (exact while K is linear in z over the support):
     F = −∇U = (K(z_f)/β) G(d) n + s Π(d) (e_z − n_z n) where SWL − z_f > floor (no tangential part
     where the floor holds K constant)."""
-    if not depth_at_wall:
-        g = coefficient * _wall_profile(d, wall_table, wall_step)
-        return g * nx, g * ny, g * nz
     depth = still_water_level - (za - max(d, 0.0) * nz)
-    k_over_beta = boundary_scale * max(depth, depth_floor)
-    g = k_over_beta * _wall_profile(d, wall_table, wall_step)
+    g = boundary_scale * max(depth, depth_floor) * _wall_profile(d, wall_table, wall_step)
     fx = g * nx
     fy = g * ny
     fz = g * nz
@@ -427,58 +489,31 @@ def _wall_push(d, nx, ny, nz, dim, wall_table, wall_step, coefficient, depth_at_
 
 
 @njit(cache=True, inline="always")
-def _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
-                    wall_table, wall_step, support, coefficient, depth_at_wall, potential_table,
-                    boundary_scale, still_water_level, depth_floor):
-    """Σ over walls of the pre-integrated Monaghan–Kajtar force (:func:`_wall_push`): planes (point,
-    unit normal into the fluid) and the bed height field.
-
-    For the bed z_b(x, y) (bilinear on its grid) the normal is n = (−∂_x z_b, −∂_y z_b, 1)/L and the
-    distance d = (z − z_b)/L with L = (1 + |∇z_b|²)^½ (exact for a planar facet).
-    """
+def _analytic_walls_at_depth(xa, ya, za, dim, planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                             wall_table, potential_table, wall_step, support, boundary_scale, still_water_level,
+                             depth_floor):
+    """:func:`_analytic_walls` with K from the wall's own depth (:func:`_wall_push_at_depth`), a
+    potential force."""
     fx = 0.0
     fy = 0.0
     fz = 0.0
     for p in range(planes.shape[0]):
-        if dim == 3:
-            nx, ny, nz = planes[p, 3], planes[p, 4], planes[p, 5]
-            d = (xa - planes[p, 0]) * nx + (ya - planes[p, 1]) * ny + (za - planes[p, 2]) * nz
-        else:
-            nx, ny, nz = planes[p, 2], 0.0, planes[p, 3]
-            d = (xa - planes[p, 0]) * nx + (za - planes[p, 1]) * nz
+        d, nx, ny, nz = _plane_distance(xa, ya, za, planes, p, dim)
         if d >= support:
             continue
-        gx, gy, gz = _wall_push(d, nx, ny, nz, dim, wall_table, wall_step, coefficient, depth_at_wall,
-                                potential_table, boundary_scale, still_water_level, depth_floor, za)
+        gx, gy, gz = _wall_push_at_depth(d, nx, ny, nz, dim, wall_table, potential_table, wall_step,
+                                         boundary_scale, still_water_level, depth_floor, za)
         fx += gx
         fy += gy
         fz += gz
-    nbx, nby = bed_heights.shape
-    if nbx > 1:
-        gx = (xa - bed_origin_x) / bed_spacing
-        ix = min(max(int(math.floor(gx)), 0), nbx - 2)
-        tx = min(max(gx - ix, 0.0), 1.0)
-        if nby > 1:
-            gy = (ya - bed_origin_y) / bed_spacing
-            iy = min(max(int(math.floor(gy)), 0), nby - 2)
-            ty = min(max(gy - iy, 0.0), 1.0)
-            z00 = bed_heights[ix, iy]
-            z10 = bed_heights[ix + 1, iy]
-            z01 = bed_heights[ix, iy + 1]
-            z11 = bed_heights[ix + 1, iy + 1]
-            zb = (z00 * (1.0 - tx) + z10 * tx) * (1.0 - ty) + (z01 * (1.0 - tx) + z11 * tx) * ty
-            sx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) / bed_spacing
-            sy = ((z01 - z00) * (1.0 - tx) + (z11 - z10) * tx) / bed_spacing
-        else:
-            zb = bed_heights[ix, 0] * (1.0 - tx) + bed_heights[ix + 1, 0] * tx
-            sx = (bed_heights[ix + 1, 0] - bed_heights[ix, 0]) / bed_spacing
-            sy = 0.0
+    if bed_heights.shape[0] > 1:
+        zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
         inv_len = 1.0 / math.sqrt(1.0 + sx * sx + sy * sy)
         d = (za - zb) * inv_len
         if d < support:
-            gx, gy, gz = _wall_push(d, -sx * inv_len, -sy * inv_len, inv_len, dim, wall_table, wall_step,
-                                    coefficient, depth_at_wall, potential_table, boundary_scale,
-                                    still_water_level, depth_floor, za)
+            gx, gy, gz = _wall_push_at_depth(d, -sx * inv_len, -sy * inv_len, inv_len, dim, wall_table,
+                                             potential_table, wall_step, boundary_scale, still_water_level,
+                                             depth_floor, za)
             fx += gx
             fy += gy
             fz += gz
@@ -634,38 +669,57 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                     xa += ox + cxa * cell_size
                     ya += oy + cya * cell_size
                     za += oz + cza * cell_size
-                if boundary_uniform_depth > 0.0:
-                    k_over_beta = boundary_scale * boundary_uniform_depth
-                else:
-                    k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
-                for k in range(fixed_start[a], fixed_start[a + 1]):
-                    kb = k_over_beta
-                    if boundary_depth_at_wall:  # K from the boundary particle's depth: a potential force
+                if boundary_depth_at_wall:
+                    # K from each boundary particle's own depth: a potential force (forces.interactions)
+                    for k in range(fixed_start[a], fixed_start[a + 1]):
                         kb = boundary_scale * max(still_water_level - fixed_boundary_positions[fixed_index[k], zi],
                                                   boundary_depth_floor)
-                    fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim, h,
-                                                 support2, kb)
-                    ax += fx
-                    ay += fy
-                    az += fz
-                for k in range(moving_start[a], moving_start[a + 1]):
-                    kb = k_over_beta
-                    if boundary_depth_at_wall:
+                        fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim,
+                                                     h, support2, kb)
+                        ax += fx
+                        ay += fy
+                        az += fz
+                    for k in range(moving_start[a], moving_start[a + 1]):
                         kb = boundary_scale * max(still_water_level - moving_boundary_positions[moving_index[k], zi],
                                                   boundary_depth_floor)
-                    fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
-                                                 h, support2, kb)
-                    ax += fx
-                    ay += fy
-                    az += fz
-                if wall_table.size > 1:
-                    fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
-                                                 bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
-                                                 k_over_beta, boundary_depth_at_wall, wall_potential_table,
-                                                 boundary_scale, still_water_level, boundary_depth_floor)
-                    ax += fx
-                    ay += fy
-                    az += fz
+                        fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
+                                                     h, support2, kb)
+                        ax += fx
+                        ay += fy
+                        az += fz
+                    if wall_table.size > 1:
+                        fx, fy, fz = _analytic_walls_at_depth(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
+                                                              bed_origin_y, bed_spacing, wall_table,
+                                                              wall_potential_table, wall_step, 2.0 * h,
+                                                              boundary_scale, still_water_level,
+                                                              boundary_depth_floor)
+                        ax += fx
+                        ay += fy
+                        az += fz
+                else:
+                    if boundary_uniform_depth > 0.0:
+                        k_over_beta = boundary_scale * boundary_uniform_depth
+                    else:
+                        k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
+                    for k in range(fixed_start[a], fixed_start[a + 1]):
+                        fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim,
+                                                     h, support2, k_over_beta)
+                        ax += fx
+                        ay += fy
+                        az += fz
+                    for k in range(moving_start[a], moving_start[a + 1]):
+                        fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
+                                                     h, support2, k_over_beta)
+                        ax += fx
+                        ay += fy
+                        az += fz
+                    if wall_table.size > 1:
+                        fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
+                                                     bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
+                                                     k_over_beta)
+                        ax += fx
+                        ay += fy
+                        az += fz
                 az -= gravity
                 acceleration[a, 0] += ax
                 if dim == 3:
@@ -709,7 +763,7 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     has a curl, so a closed path along a side wall gains work), or with ``boundary_depth_at_wall``
     the boundary particle's, max(SWL − z_k, floor) (``wall``: a sum of central forces of fixed
     strength, so a potential force, at the price of a tangential component along vertical walls;
-    analytic walls add it from ``wall_potential_table``, see :func:`_analytic_walls`).
+    analytic walls add it from ``wall_potential_table``, see :func:`_analytic_walls_at_depth`).
     Walls act either as particles (the fixed and moving lists) or analytically (``planes`` and the
     bed height field with the pre-integrated profile ``wall_table``; empty arrays switch them off).
     ρ^H_ab = ρ0[(1 + ρ0 g z_ab / B)^(1/γ) − 1] (Fourtakas et al. 2019 hydrostatic correction).
