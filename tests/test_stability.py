@@ -109,6 +109,16 @@ def _still_tank_kinetic_energy(physics, duration_s=6.0, sample_s=0.2):
     return np.asarray(ke), rho_dev
 
 
+def _assert_kinetic_energy_does_not_grow(label, ke, rho_dev):
+    """The still tank's criteria: the mean over the last quarter of the record below the mean over the
+    first quarter, and no sample above twice the first quarter's largest."""
+    quarter = ke.size // 4
+    print(f"\n{label}: KE first quarter {ke[:quarter].mean():.3f} J, last quarter {ke[-quarter:].mean():.3f} J, "
+          f"max {ke.max():.3f} J; max |rho/rho0 - 1| {rho_dev:.4f}")
+    assert ke[-quarter:].mean() < ke[:quarter].mean()
+    assert ke.max() < 2.0 * ke[:quarter].max()
+
+
 @pytest.mark.usefixtures("single_thread")
 @pytest.mark.parametrize("cfl", [
     pytest.param(0.3, marks=pytest.mark.xfail(
@@ -125,12 +135,7 @@ def test_still_tank_stays_still(physics, cfl):
     the first quarter, and no sample above twice the first quarter's largest.  Measured at C = 0.2:
     0.54 J at 0.6 s -> 0.08 J at 6 s."""
     physics["cfl_factor"] = cfl
-    ke, rho_dev = _still_tank_kinetic_energy(physics)
-    quarter = ke.size // 4
-    print(f"\nC = {cfl}: KE first quarter {ke[:quarter].mean():.3f} J, last quarter {ke[-quarter:].mean():.3f} J, "
-          f"max {ke.max():.3f} J; max |rho/rho0 - 1| {rho_dev:.4f}")
-    assert ke[-quarter:].mean() < ke[:quarter].mean()
-    assert ke.max() < 2.0 * ke[:quarter].max()
+    _assert_kinetic_energy_does_not_grow(f"C = {cfl}", *_still_tank_kinetic_energy(physics))
 
 
 @pytest.mark.usefixtures("single_thread")
@@ -153,12 +158,7 @@ def test_still_tank_stays_still_with_gradient_correction(physics, depth_mode):
     physics["cfl_factor"] = 0.2
     physics["boundary_force_depth"] = depth_mode
     physics["gradient_correction"] = dict(physics["gradient_correction"], mode="kgc", support=[0.5, 0.8])
-    ke, rho_dev = _still_tank_kinetic_energy(physics)
-    quarter = ke.size // 4
-    print(f"\nkgc, {depth_mode}: KE first quarter {ke[:quarter].mean():.3f} J, last quarter "
-          f"{ke[-quarter:].mean():.3f} J, max {ke.max():.3f} J; max |rho/rho0 - 1| {rho_dev:.4f}")
-    assert ke[-quarter:].mean() < ke[:quarter].mean()
-    assert ke.max() < 2.0 * ke[:quarter].max()
+    _assert_kinetic_energy_does_not_grow(f"kgc, {depth_mode}", *_still_tank_kinetic_energy(physics))
 
 
 def test_run_one_classifies_a_failing_point(cfg):

@@ -67,9 +67,11 @@ def _loop(physics_defaults, depth_mode, model):
 @pytest.mark.parametrize("model", ["particles", "analytic"])
 @pytest.mark.parametrize("depth_mode", ["wall", "uniform"])
 def test_wall_force_is_a_potential_force(physics_defaults, depth_mode, model):
-    """Zero work around the loop: below 1e-6 of the work done along it (measured: ≤ 3e-9; the
-    bound leaves room for Simpson's error on the particle wall's ripple, whose contributions cancel
-    between the loop's opposite sides only as far as the quadrature resolves them)."""
+    """Zero work around the loop: below 1e-6 of the work done along it (measured at these 40
+    intervals per side: 6e-8 for the particle wall, 3e-9 for the analytic wall, 1e-16 for
+    ``uniform``; the bound leaves room for Simpson's error on the particle wall's ripple, whose
+    contributions cancel between the loop's opposite sides only as far as the quadrature resolves
+    them: 1e-10 with 200 intervals)."""
     _, _, work, abs_work = _loop(physics_defaults, depth_mode, model)
     assert abs(work) < 1e-6 * abs_work, (work, abs_work)
 
