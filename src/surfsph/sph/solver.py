@@ -19,7 +19,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import SimulationUnstable
-from . import correction, forces, integrate, kernels, neighbours
+from . import correction, forces, integrate, kernels, mirror, neighbours
 from .cells import CellGrid, sort_points
 
 log = logging.getLogger("surfsph.solver")
@@ -93,6 +93,7 @@ class SolverSettings:
     gradient_correction_support: tuple = (0.5, 0.8)
     gradient_correction_walls: str = "complement"
     gradient_correction_measure: str = "eigenvalue"
+    wall_images: str = "none"
 
     @classmethod
     def from_config(cls, physics: dict, dim: int, particle_spacing_m: float, depth_m: float,
@@ -136,6 +137,7 @@ class SolverSettings:
             gradient_correction_support=tuple(float(v) for v in kgc.get("support", (0.5, 0.8))),
             gradient_correction_walls=str(kgc.get("wall_treatment", "complement")),
             gradient_correction_measure=str(kgc.get("measure", "eigenvalue")),
+            wall_images=str(physics.get("wall_images", "none")),
             shepard_interval_steps=int(physics["shepard_interval_steps"]),
             integrator=physics["integrator"], cfl_factor=physics["cfl_factor"],
             neighbour_rebuild_interval_steps=int(physics["neighbour_rebuild_interval_steps"]),
@@ -231,6 +233,11 @@ class Simulation:
         if s.boundary_force_depth not in BOUNDARY_FORCE_DEPTHS:
             raise ValueError(f"physics.boundary_force_depth is {s.boundary_force_depth!r}; allowed: "
                              + ", ".join(BOUNDARY_FORCE_DEPTHS))
+        if s.wall_images not in mirror.WALL_IMAGE_MODES:
+            raise ValueError(f"physics.wall_images is {s.wall_images!r}; allowed: " + ", ".join(mirror.WALL_IMAGE_MODES))
+        if s.wall_images == "mirror" and not self.analytic_walls:
+            raise ValueError("physics.wall_images: mirror needs physics.boundary_model: analytic "
+                             f"(got {s.boundary_model!r}): the images are taken across analytic walls")
         # fixed boundary: sorted once, static cell structure
         fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
         order, self.fixed_cell_start = sort_points(fb, self.grid)
@@ -431,8 +438,27 @@ class Simulation:
                             s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t,
                             self._cell_column, self.grid.origin_m, self.grid.cell_size_m,
                             s.boundary_force_depth == "wall", self.wall_potential_table)
+        if s.wall_images == "mirror" and include_boundaries:
+            self._add_wall_images(pos, vel, rho)
         if s.gradient_correction == "kgc":
             self._add_gradient_correction(pos, vel, rho, moments_ready)
+
+    def _add_wall_images(self, pos, vel, rho) -> None:
+        """Mirror images across the fixed analytic walls and the bed (mirror.py), added to self.acc,
+        self.drho and self.max_mu after the standard pass."""
+        s = self.settings
+        h = s.smoothing_length_m
+        w = self.walls
+        planes = self._current_planes()
+        mirrored = np.ones(planes.shape[0], dtype=np.bool_)
+        for r in w.moving_plane_rows:
+            mirrored[r] = False
+        mirror.add_image_increments(pos, vel, rho, self.mass, self.record[:, forces.R_P], self.record[:, forces.R_C],
+                                    self.ff_start, self.ff_index, self.ff_blocks, s.pair_symmetry, planes, mirrored,
+                                    w.bed_heights, w.bed_origin_x, w.bed_origin_y, w.bed_spacing, h,
+                                    kernels.wendland_normalisation(h, s.dim), s.reference_density_kg_m3,
+                                    s.gravity_m_s2, s.laminar_viscosity_m2_s, s.artificial_viscosity_alpha,
+                                    self.acc, self.drho, self.max_mu)
 
     def _add_gradient_correction(self, pos, vel, rho, moments_ready: bool = False) -> None:
         """Kernel gradient correction of the pressure and continuity terms (correction.py), added

@@ -1,0 +1,87 @@
+# Issue 7 overlay: what each speed (and accuracy) option changes on the 0.04 m scene, measured on the
+# 2D bar-centreline section of test 3* (y = 1.5 m) over the full 40 s with the study's averaging
+# windows.  Each variant is the same scene with one set of numerics changed; the study's
+# speed-accuracy table (results/study/speed_accuracy.csv) gives its cost and its set-up RMSE and
+# offshore wave height against `bar2d`.  A 2D section has no longshore transect: the 3D transect per
+# option is not measured here (README, "What the scene models").
+#   snakemake --cores 2 --set-threads simulate=1 --configfile config/options_bar2d.yaml
+run_cases: [bar2d, bar2d_fast, bar2d_fast_verlet, bar2d_c0, bar2d_float32, bar2d_full_lists, bar2d_kgc,
+            bar2d_wall_depth]
+
+cases:
+  bar2d:
+    description: "test 3* along the bar centreline y = 1.5 m, 2D, dx = 0.04 m, defaults (reference of the variants)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+  bar2d_fast:
+    description: "bar2d with analytic walls and the lagged SPS stress"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: analytic+lagged
+    variant_of: bar2d
+    overrides:
+      physics: {boundary_model: analytic, sps: {coupling: lagged}}
+  bar2d_fast_verlet:
+    description: "bar2d with test3_fast's options: analytic walls, lagged SPS, Verlet"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: analytic+lagged+verlet
+    variant_of: bar2d
+    overrides:
+      physics: {boundary_model: analytic, sps: {coupling: lagged}, integrator: verlet}
+  bar2d_c0:
+    description: "bar2d with c0 from the expected maximum velocity (sound_speed_rule velocity)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: c0_velocity
+    variant_of: bar2d
+    overrides:
+      physics: {sound_speed_rule: velocity}
+  bar2d_float32:
+    description: "bar2d with the single-precision pair record"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: float32_record
+    variant_of: bar2d
+    overrides:
+      physics: {record_precision: float32}
+  bar2d_full_lists:
+    description: "bar2d with full neighbour lists (pair symmetry off)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: full_lists
+    variant_of: bar2d
+    overrides:
+      physics: {pair_symmetry: false}
+  bar2d_kgc:
+    description: "bar2d with the kernel gradient correction (issue 3's accuracy option)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: kgc
+    variant_of: bar2d
+    overrides:
+      physics: {gradient_correction: {mode: kgc}}
+  bar2d_wall_depth:
+    description: "bar2d with the wall force's K from the boundary particle's depth (a potential force)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: wall_depth
+    variant_of: bar2d
+    overrides:
+      physics: {boundary_force_depth: wall}

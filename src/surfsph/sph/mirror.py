@@ -1,0 +1,228 @@
+"""Mirror images across analytic walls (``physics.wall_images: mirror``, an issue-3 option).
+
+A Monaghan–Kajtar wall balances the kernel's missing support with a force K G(d) calibrated for
+still water: it does not follow the pressure the fluid actually has.  Here every analytic wall
+plane and the bed (a planar facet under each particle or pair) supplies the missing part of the
+SPH sums itself, with the mirror images of the fluid particles near it (Takeda, Miyama & Sekiya
+1994; Cummins & Rudman 1999; Colagrossi & Landrini 2003's ghost particles without a ghost array):
+the image of fluid particle b across a wall with unit normal n (into the fluid) and signed
+distance d_b sits at x_b' = x_b − 2 d_b n and carries
+
+  m_b' = m_b,  ρ_b' = ρ_b,  v_b' = v_b − 2 (v_b·n) n                 (free slip),
+  p_b' = p_b + 2 ρ0 g_i d_b n_z                                        (hydrostatic image pressure,
+
+the pressure at the image's depth in still water; g_i = g, or 0 for a pure mirror).  Each fluid
+particle a then adds, for every wall within its support and every neighbour b (b = a included,
+the self-image at 2 d_a n), the standard pair terms of forces.interactions with b' in place of b:
+
+  dv_a/dt += m_b [−(P_a/ρ_a² + P_b'/ρ_b² [+ Π_ab']) ∇_a W_ab' + 4ν0 (r_ab'·∇_a W_ab') v_ab' / ((ρ_a + ρ_b)(r² + η²))]
+  dρ_a/dt += m_b v_ab'·∇_a W_ab'
+
+With a half list the pair (a, b) is evaluated once: a takes b's image and b takes a's, and since
+x_b − x_a' = −R(x_a − x_b') (R the reflection I − 2 n n) b's terms are R-images of a's with a's image
+pressure.  Images of images (corners) are not added; the SPS stress, δ-SPH and moving planes (the
+piston) take no images: those walls keep only their Monaghan–Kajtar force, which every wall
+keeps as the guard against penetration (its k_MK is the user's to lower).
+
+For a planar wall with images the pair sums of a near-wall particle are the sums of the same
+lattice continued through the wall (tests/test_mirror.py: equal to round-off when pressure and
+density are uniform); without gravity's image term the images exchange energy between kinetic
+and internal energy only, like fluid pairs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .forces import _bed_facet, _by_colour, _plane_distance
+
+#: physics.wall_images
+WALL_IMAGE_MODES = ("none", "mirror")
+
+
+@njit(cache=True, inline="always")
+def _image_pair(xa, ya, za, ua, va, wa, xb, yb, zb, ub, vb, wb, nx, ny, nz, c, h, inv_h, support2, eta2,
+                grad_scale, visc4, use_av, alpha, ca, cb, rho_a, rho_b, pa_term, pb_image_term):
+    """Pair terms of fluid a with the image of b across the plane n·x = c.
+
+    Returns (F_a per unit m_b, v_ab'·∇_a W_ab', μ_ab', the gradient ∇_a W_ab', the viscous factor),
+    or a zero gradient factor when the image is outside the support."""
+    d_b = xb * nx + yb * ny + zb * nz - c
+    rx = xa - (xb - 2.0 * d_b * nx)
+    ry = ya - (yb - 2.0 * d_b * ny)
+    rz = za - (zb - 2.0 * d_b * nz)
+    r2 = rx * rx + ry * ry + rz * rz
+    if r2 >= support2:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    q = math.sqrt(r2) * inv_h
+    t = 1.0 - 0.5 * q
+    f = grad_scale * t * t * t
+    gx = f * rx
+    gy = f * ry
+    gz = f * rz
+    vn = ub * nx + vb * ny + wb * nz
+    vx = ua - (ub - 2.0 * vn * nx)
+    vy = va - (vb - 2.0 * vn * ny)
+    vz = wa - (wb - 2.0 * vn * nz)
+    inv_r2e = 1.0 / (r2 + eta2)
+    inv_rho_sum = 1.0 / (rho_a + rho_b)
+    r_dot_grad = rx * gx + ry * gy + rz * gz
+    visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
+    v_dot_r = vx * rx + vy * ry + vz * rz
+    mu = abs(h * v_dot_r * inv_r2e)
+    av = 0.0
+    if use_av and v_dot_r < 0.0:
+        av = alpha * (ca + cb) * mu * inv_rho_sum
+    p_term = pa_term + pb_image_term + av
+    fx = visc * vx - p_term * gx
+    fy = visc * vy - p_term * gy
+    fz = visc * vz - p_term * gz
+    return True, fx, fy, fz, vx * gx + vy * gy + vz * gz, mu, gx, gy, gz, visc, av, vn
+
+
+@njit(cache=True, parallel=True)
+def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index,
+                  block_start, symmetric, planes, mirrored, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                  smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
+                  artificial_viscosity_alpha, acceleration, density_rate, max_mu):
+    dim = pos.shape[1]
+    zi = dim - 1
+    h = smoothing_length
+    support = 2.0 * h
+    support2 = support * support
+    eta2 = 0.01 * h * h
+    inv_h = 1.0 / h
+    grad_scale = -5.0 * normalisation / (h * h)
+    visc4 = 4.0 * laminar_viscosity
+    use_av = artificial_viscosity_alpha > 0.0
+    hydro = 2.0 * reference_density * image_gravity
+    n_planes = planes.shape[0]
+    has_bed = bed_heights.shape[0] > 1
+    n_blocks = block_start.size - 1
+    n_jb = (n_blocks - colour + 1) // 2
+    n_parts = min(n_threads, max(n_jb, 1))
+    for part in prange(n_parts):
+        for jb in range(part, n_jb, n_parts):
+            blk = 2 * jb + colour
+            for a in range(block_start[blk], block_start[blk + 1]):
+                xa = pos[a, 0]
+                ya = pos[a, 1] if dim == 3 else 0.0
+                za = pos[a, zi]
+                # is any wall within the support of a?  (an image pair needs d_a + d_b < 2h)
+                near = False
+                for p in range(n_planes):
+                    if mirrored[p]:
+                        d = _plane_distance(xa, ya, za, planes, p, dim)[0]
+                        if d < support:
+                            near = True
+                if has_bed and not near:
+                    zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+                    if (za - zb) / math.sqrt(1.0 + sx * sx + sy * sy) < support:
+                        near = True
+                if not near:
+                    continue
+                ua = vel[a, 0]
+                va = vel[a, 1] if dim == 3 else 0.0
+                wa = vel[a, zi]
+                rho_a = rho[a]
+                m_a = mass[a]
+                pa = p_over_rho2[a]
+                ca = sound_speed[a]
+                ax = ay = az = 0.0
+                drho = 0.0
+                mu_max = 0.0
+                # k = −1: the self-image; then the listed neighbours
+                for k in range(nbr_start[a] - 1, nbr_start[a + 1]):
+                    b = a if k < nbr_start[a] else nbr_index[k]
+                    xb = pos[b, 0]
+                    yb = pos[b, 1] if dim == 3 else 0.0
+                    zb_ = pos[b, zi]
+                    ub = vel[b, 0]
+                    vb = vel[b, 1] if dim == 3 else 0.0
+                    wb = vel[b, zi]
+                    rho_b = rho[b]
+                    m_b = mass[b]
+                    pb = p_over_rho2[b]
+                    cb = sound_speed[b]
+                    for w in range(n_planes + 1):
+                        if w < n_planes:
+                            if not mirrored[w]:
+                                continue
+                            if dim == 3:
+                                nx, ny, nz = planes[w, 3], planes[w, 4], planes[w, 5]
+                                c = planes[w, 0] * nx + planes[w, 1] * ny + planes[w, 2] * nz
+                            else:
+                                nx, ny, nz = planes[w, 2], 0.0, planes[w, 3]
+                                c = planes[w, 0] * nx + planes[w, 1] * nz
+                        else:
+                            if not has_bed:
+                                continue
+                            # the facet under the pair's midpoint: the same plane for (a, b) and (b, a)
+                            xm = 0.5 * (xa + xb)
+                            ym = 0.5 * (ya + yb)
+                            zbm, sx, sy = _bed_facet(xm, ym, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+                            inv_len = 1.0 / math.sqrt(1.0 + sx * sx + sy * sy)
+                            nx, ny, nz = -sx * inv_len, -sy * inv_len, inv_len
+                            c = (xm * nx + ym * ny + zbm * nz)
+                        d_a = xa * nx + ya * ny + za * nz - c
+                        d_b = xb * nx + yb * ny + zb_ * nz - c
+                        if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support:
+                            continue
+                        pb_image = pb + hydro * d_b * nz / (rho_b * rho_b)
+                        ok, fx, fy, fz, vdg, mu, gx, gy, gz, visc, av, vn = _image_pair(
+                            xa, ya, za, ua, va, wa, xb, yb, zb_, ub, vb, wb, nx, ny, nz, c, h, inv_h, support2,
+                            eta2, grad_scale, visc4, use_av, artificial_viscosity_alpha, ca, cb, rho_a, rho_b,
+                            pa, pb_image)
+                        if not ok:
+                            continue
+                        ax += m_b * fx
+                        ay += m_b * fy
+                        az += m_b * fz
+                        drho += m_b * vdg
+                        if mu > mu_max:
+                            mu_max = mu
+                        if symmetric and b != a:
+                            # b with a's image: the R-image of a's terms, with a's image pressure
+                            pa_image = pa + hydro * d_a * nz / (rho_a * rho_a)
+                            p_term_b = pb + pa_image + av
+                            # F_b = −R(visc v_ab' − p_term_b ∇_a W_ab')
+                            ex = visc * (ua - (ub - 2.0 * vn * nx)) - p_term_b * gx
+                            ey = visc * (va - (vb - 2.0 * vn * ny)) - p_term_b * gy
+                            ez = visc * (wa - (wb - 2.0 * vn * nz)) - p_term_b * gz
+                            en = ex * nx + ey * ny + ez * nz
+                            acceleration[b, 0] -= m_a * (ex - 2.0 * en * nx)
+                            if dim == 3:
+                                acceleration[b, 1] -= m_a * (ey - 2.0 * en * ny)
+                            acceleration[b, zi] -= m_a * (ez - 2.0 * en * nz)
+                            density_rate[b] += m_a * vdg
+                            if mu > max_mu[b]:
+                                max_mu[b] = mu
+                acceleration[a, 0] += ax
+                if dim == 3:
+                    acceleration[a, 1] += ay
+                acceleration[a, zi] += az
+                density_rate[a] += drho
+                if mu_max > max_mu[a]:
+                    max_mu[a] = mu_max
+
+
+def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index, block_start,
+                         symmetric, planes, mirrored, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                         smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
+                         artificial_viscosity_alpha, acceleration, density_rate, max_mu):
+    """Add the wall images' pair terms (module docstring) to ``acceleration``, ``density_rate`` and
+    ``max_mu`` (after forces.interactions, whose neighbour list and blocks this pass reuses).
+
+    ``planes``: wall planes (point, unit normal into the fluid); ``mirrored[p]``: whether plane p
+    takes images (False for moving planes); the bed height field takes images when it has more
+    than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror)."""
+    args = (np.ascontiguousarray(pos), np.ascontiguousarray(vel), rho, mass,
+            np.ascontiguousarray(p_over_rho2, dtype=np.float64), np.ascontiguousarray(sound_speed, dtype=np.float64),
+            nbr_start, nbr_index, block_start, bool(symmetric), planes, np.asarray(mirrored, dtype=np.bool_),
+            bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing), float(smoothing_length),
+            float(normalisation), float(reference_density), float(image_gravity), float(laminar_viscosity),
+            float(artificial_viscosity_alpha), acceleration, density_rate, max_mu)
+    _by_colour(_image_blocks, args)

@@ -1,0 +1,139 @@
+"""Mirror images across analytic walls (physics.wall_images: mirror; surfsph.sph.mirror).
+
+The images of the fluid particles near a wall are, by construction, the fluid continued through the
+wall: same mass and density, reflected position and velocity (free slip).  So with the image
+pressure's gravity term off (zero gravity: p_b' = p_b) the solver's accelerations and density rates
+of the fluid particles must equal those of the same fluid with explicit ghost particles placed at
+the images' positions and no wall at all.  The comparison is exact up to the order of the sums
+(round-off): the tolerance is 1e-10 of the largest value.  It covers a tilted plane in 3D, a sloping
+bed height field in 2D, jittered positions, random velocities and densities, laminar viscosity,
+artificial viscosity, and half (pair symmetry) and full neighbour lists.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from surfsph.sph.solver import Simulation, SolverSettings, Walls
+
+pytestmark = pytest.mark.usefixtures("single_thread")
+
+DX = 0.02
+RHO0 = 1000.0
+
+
+def _settings(physics_defaults, dim, pair_symmetry, alpha):
+    physics = copy.deepcopy(physics_defaults)
+    physics.update(boundary_model="analytic", wall_images="mirror", pair_symmetry=pair_symmetry,
+                   artificial_viscosity_alpha=alpha, laminar_viscosity_m2_s=1e-2, gravity_m_s2=0.0,
+                   shepard_interval_steps=0)
+    physics[f"boundary_force_coefficient_{dim}d"] = 0.0  # the images alone
+    physics["sps"] = dict(physics["sps"], enabled=False)
+    # c0 from a stated speed: the fall-height rule needs gravity
+    return SolverSettings.from_config(physics, dim, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2,
+                                      max_velocity_m_s=2.0)
+
+
+def _fluid(dim, normal, offset, rng):
+    """A jittered lattice block on the fluid side of the plane n·x = offset, within 4 dx of it
+    (1.5 supports, so every particle near the wall has its whole fluid neighbourhood)."""
+    n_side = (10, 10, 6) if dim == 3 else (14, 6)
+    axes = [np.arange(k) * DX for k in n_side]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+    grid += rng.uniform(-0.15, 0.15, grid.shape) * DX
+    # rotate the block's last axis onto the normal and put its first layer 0.5 dx from the plane
+    n = np.asarray(normal, dtype=float)
+    n /= np.linalg.norm(n)
+    basis = np.linalg.qr(np.column_stack([n, np.eye(dim)[:, :dim - 1]]))[0]
+    basis[:, 0] *= np.sign(basis[:, 0] @ n)
+    tangents = basis[:, 1:]
+    pos = grid[:, :dim - 1] @ tangents.T + (grid[:, dim - 1:] + 0.5 * DX) @ n[None, :] + offset * n
+    vel = rng.uniform(-0.1, 0.1, pos.shape)
+    rho = RHO0 * (1.0 + 0.003 * rng.uniform(-1.0, 1.0, pos.shape[0]))
+    mass = np.full(pos.shape[0], RHO0 * DX**dim)
+    return pos, vel, rho, mass, n
+
+
+def _mirror(pos, vel, n, offset):
+    d = pos @ n - offset
+    return pos - 2.0 * d[:, None] * n[None, :], vel - 2.0 * (vel @ n)[:, None] * n[None, :]
+
+
+def _evaluate(settings, pos, vel, rho, mass, walls):
+    lo = pos.min(axis=0) - 0.3
+    hi = pos.max(axis=0) + 0.3
+    sim = Simulation(settings, pos, vel, rho, mass, np.zeros((0, settings.dim)), lo, hi, walls=walls)
+    sim.rebuild()
+    sim.evaluate(sim.pos, sim.vel, sim.rho)
+    acc = np.empty_like(sim.acc)
+    drho = np.empty_like(sim.drho)
+    acc[sim.ids] = sim.acc
+    drho[sim.ids] = sim.drho
+    return acc, drho
+
+
+def _compare(acc, drho, ref_acc, ref_drho):
+    scale_a = np.abs(ref_acc).max()
+    scale_r = np.abs(ref_drho).max()
+    assert scale_a > 0.0 and scale_r > 0.0
+    np.testing.assert_allclose(acc, ref_acc, rtol=0.0, atol=1e-10 * scale_a)
+    np.testing.assert_allclose(drho, ref_drho, rtol=0.0, atol=1e-10 * scale_r)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.1])
+@pytest.mark.parametrize("pair_symmetry", [True, False])
+def test_images_across_a_tilted_plane_equal_explicit_ghosts_3d(physics_defaults, pair_symmetry, alpha):
+    rng = np.random.default_rng(7)
+    normal, offset = (0.3, -0.2, 0.93), 0.05
+    pos, vel, rho, mass, n = _fluid(3, normal, offset, rng)
+    s = _settings(physics_defaults, 3, pair_symmetry, alpha)
+    plane = np.array([[*(offset * n), *n]])
+    acc, drho = _evaluate(s, pos, vel, rho, mass, Walls(planes=plane))
+    gpos, gvel = _mirror(pos, vel, n, offset)
+    m = pos.shape[0]
+    ref_acc, ref_drho = _evaluate(s, np.vstack([pos, gpos]), np.vstack([vel, gvel]), np.concatenate([rho, rho]),
+                                  np.concatenate([mass, mass]), Walls(planes=np.zeros((0, 6))))
+    _compare(acc, drho, ref_acc[:m], ref_drho[:m])
+    # and the images matter: without them the near-wall sums differ at first order
+    s_none = copy.deepcopy(s)
+    s_none.wall_images = "none"
+    acc0, _ = _evaluate(s_none, pos, vel, rho, mass, Walls(planes=plane))
+    assert np.abs(acc0 - ref_acc[:m]).max() > 0.1 * np.abs(ref_acc[:m]).max()
+
+
+@pytest.mark.parametrize("pair_symmetry", [True, False])
+def test_images_across_a_sloping_bed_equal_explicit_ghosts_2d(physics_defaults, pair_symmetry):
+    """The bed height field z_b = z0 + slope x (one planar facet everywhere, so the image plane of
+    every pair is the same plane) and a vertical side wall far away (no images reach it)."""
+    rng = np.random.default_rng(11)
+    slope, z0 = 0.2, -0.01
+    n = np.array([-slope, 1.0]) / np.hypot(slope, 1.0)
+    offset = z0 * n[1]
+    pos, vel, rho, mass, n = _fluid(2, n, offset, rng)
+    s = _settings(physics_defaults, 2, pair_symmetry, 0.05)
+    bed_x = np.arange(-1.0, 1.5, 0.05)
+    bed = Walls(planes=np.array([[-5.0, 0.0, 1.0, 0.0]]), bed_heights=(z0 + slope * bed_x)[:, None],
+                bed_origin_x=-1.0, bed_spacing=0.05)
+    acc, drho = _evaluate(s, pos, vel, rho, mass, bed)
+    gpos, gvel = _mirror(pos, vel, n, offset)
+    m = pos.shape[0]
+    ref_acc, ref_drho = _evaluate(s, np.vstack([pos, gpos]), np.vstack([vel, gvel]), np.concatenate([rho, rho]),
+                                  np.concatenate([mass, mass]), Walls(planes=np.zeros((0, 4))))
+    _compare(acc, drho, ref_acc[:m], ref_drho[:m])
+
+
+def test_images_need_analytic_walls(physics_defaults):
+    physics = copy.deepcopy(physics_defaults)
+    physics.update(boundary_model="particles", wall_images="mirror")
+    s = SolverSettings.from_config(physics, 2, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+    with pytest.raises(ValueError, match="wall_images: mirror needs physics.boundary_model: analytic"):
+        Simulation(s, np.array([[0.1, 0.1]]), np.zeros((1, 2)), np.array([RHO0]), np.array([DX * DX]),
+                   np.zeros((0, 2)), [-1.0, -1.0], [1.0, 1.0])
+    physics.update(boundary_model="analytic", wall_images="ghost")
+    s = SolverSettings.from_config(physics, 2, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+    with pytest.raises(ValueError, match="allowed: none, mirror"):
+        Simulation(s, np.array([[0.1, 0.1]]), np.zeros((1, 2)), np.array([RHO0]), np.array([DX * DX]),
+                   np.zeros((0, 2)), [-1.0, -1.0], [1.0, 1.0])
