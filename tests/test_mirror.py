@@ -6,7 +6,7 @@ pressure's gravity term off (zero gravity: p_b' = p_b) the solver's acceleration
 of the fluid particles must equal those of the same fluid with explicit ghost particles placed at
 the images' positions and no wall at all.  The comparison is exact up to the order of the sums
 (round-off): the tolerance is 1e-10 of the largest value.  It covers a tilted plane in 3D, a sloping
-bed height field in 2D, jittered positions, random velocities and densities, laminar viscosity,
+bed height field in 2D, a moving plane (the piston), jittered positions, random velocities and densities, laminar viscosity,
 artificial viscosity, and half (pair symmetry) and full neighbour lists.
 """
 
@@ -57,15 +57,20 @@ def _fluid(dim, normal, offset, rng):
     return pos, vel, rho, mass, n
 
 
-def _mirror(pos, vel, n, offset):
+def _mirror(pos, vel, n, offset, wall_velocity=None):
+    """Images across n·x = offset; free slip about a wall moving at ``wall_velocity``."""
     d = pos @ n - offset
-    return pos - 2.0 * d[:, None] * n[None, :], vel - 2.0 * (vel @ n)[:, None] * n[None, :]
+    rel = vel if wall_velocity is None else vel - wall_velocity
+    return pos - 2.0 * d[:, None] * n[None, :], vel - 2.0 * (rel @ n)[:, None] * n[None, :]
 
 
-def _evaluate(settings, pos, vel, rho, mass, walls):
+def _evaluate(settings, pos, vel, rho, mass, walls, wall_velocity=None):
     lo = pos.min(axis=0) - 0.3
     hi = pos.max(axis=0) + 0.3
-    sim = Simulation(settings, pos, vel, rho, mass, np.zeros((0, settings.dim)), lo, hi, walls=walls)
+    kw = {}
+    if wall_velocity is not None:
+        kw["moving_boundary_displacement"] = lambda t: wall_velocity * t
+    sim = Simulation(settings, pos, vel, rho, mass, np.zeros((0, settings.dim)), lo, hi, walls=walls, **kw)
     sim.rebuild()
     sim.evaluate(sim.pos, sim.vel, sim.rho)
     acc = np.empty_like(sim.acc)
@@ -83,16 +88,21 @@ def _compare(acc, drho, ref_acc, ref_drho):
     np.testing.assert_allclose(drho, ref_drho, rtol=0.0, atol=1e-10 * scale_r)
 
 
+@pytest.mark.parametrize("moving", [False, True])
 @pytest.mark.parametrize("alpha", [0.0, 0.1])
 @pytest.mark.parametrize("pair_symmetry", [True, False])
-def test_images_across_a_tilted_plane_equal_explicit_ghosts_3d(physics_defaults, pair_symmetry, alpha):
+def test_images_across_a_tilted_plane_equal_explicit_ghosts_3d(physics_defaults, pair_symmetry, alpha, moving):
+    """``moving``: the plane is a moving wall (a piston) with velocity U = (0.2, 0.1, -0.3) m/s,
+    so the images reflect velocities about U (only U·n matters for free slip)."""
     rng = np.random.default_rng(7)
     normal, offset = (0.3, -0.2, 0.93), 0.05
     pos, vel, rho, mass, n = _fluid(3, normal, offset, rng)
     s = _settings(physics_defaults, 3, pair_symmetry, alpha)
     plane = np.array([[*(offset * n), *n]])
-    acc, drho = _evaluate(s, pos, vel, rho, mass, Walls(planes=plane))
-    gpos, gvel = _mirror(pos, vel, n, offset)
+    u_wall = np.array([0.2, 0.1, -0.3]) if moving else None
+    walls = Walls(planes=plane, moving_plane_rows=(0,) if moving else ())
+    acc, drho = _evaluate(s, pos, vel, rho, mass, walls, u_wall)
+    gpos, gvel = _mirror(pos, vel, n, offset, u_wall)
     m = pos.shape[0]
     ref_acc, ref_drho = _evaluate(s, np.vstack([pos, gpos]), np.vstack([vel, gvel]), np.concatenate([rho, rho]),
                                   np.concatenate([mass, mass]), Walls(planes=np.zeros((0, 6))))
@@ -100,7 +110,7 @@ def test_images_across_a_tilted_plane_equal_explicit_ghosts_3d(physics_defaults,
     # and the images matter: without them the near-wall sums differ at first order
     s_none = copy.deepcopy(s)
     s_none.wall_images = "none"
-    acc0, _ = _evaluate(s_none, pos, vel, rho, mass, Walls(planes=plane))
+    acc0, _ = _evaluate(s_none, pos, vel, rho, mass, walls, u_wall)
     assert np.abs(acc0 - ref_acc[:m]).max() > 0.1 * np.abs(ref_acc[:m]).max()
 
 

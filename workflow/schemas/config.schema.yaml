@@ -346,9 +346,9 @@ properties:
         default: local
       wall_images:
         description: >-
-          Analytic walls only (boundary_model = analytic): "mirror" adds, for every fixed wall plane
-          and the bed, the pair terms of the fluid particles' mirror images (free slip, image
-          pressure p + 2 rho0 g d n_z), so the wall supplies the kernel's missing pressure,
+          Analytic walls only (boundary_model = analytic): "mirror" adds, for every wall plane (the
+          piston at its velocity) and the bed, the pair terms of the fluid particles' mirror images
+          (free slip, image pressure p + 2 rho0 g d n_z), so the wall supplies the kernel's missing pressure,
           density rate and viscous terms itself; the Monaghan-Kajtar force stays as the guard
           against penetration. "none" = the Monaghan-Kajtar force alone (methods.md). An issue-3
           option (docs/validation.md).

@@ -20,9 +20,10 @@ the self-image at 2 d_a n), the standard pair terms of forces.interactions with 
 
 With a half list the pair (a, b) is evaluated once: a takes b's image and b takes a's, and since
 x_b − x_a' = −R(x_a − x_b') (R the reflection I − 2 n n) b's terms are R-images of a's with a's image
-pressure.  Images of images (corners) are not added; the SPS stress, δ-SPH and moving planes (the
-piston) take no images: those walls keep only their Monaghan–Kajtar force, which every wall
-keeps as the guard against penetration (its k_MK is the user's to lower).
+pressure.  Images of images (corners) are not added, nor the SPS stress or δ-SPH of the images.
+A moving plane (the piston, velocity U) reflects velocities about its own: v_b' = v_b − 2 ((v_b − U)·n) n.
+Every wall keeps its Monaghan–Kajtar force as the guard against penetration (its k_MK is the
+user's to lower).
 
 For a planar wall with images the pair sums of a near-wall particle are the sums of the same
 lattice continued through the wall (tests/test_mirror.py: equal to round-off when pressure and
@@ -44,9 +45,10 @@ WALL_IMAGE_MODES = ("none", "mirror")
 
 
 @njit(cache=True, inline="always")
-def _image_pair(xa, ya, za, ua, va, wa, xb, yb, zb, ub, vb, wb, nx, ny, nz, c, h, inv_h, support2, eta2,
+def _image_pair(xa, ya, za, ua, va, wa, xb, yb, zb, ub, vb, wb, nx, ny, nz, c, wall_un, h, support2, eta2,
                 grad_scale, visc4, use_av, alpha, ca, cb, rho_a, rho_b, pa_term, pb_image_term):
-    """Pair terms of fluid a with the image of b across the plane n·x = c.
+    """Pair terms of fluid a with the image of b across the plane n·x = c moving with normal speed
+    ``wall_un`` (free slip: v_b' = v_b − 2 ((v_b − U)·n) n).
 
     Returns (F_a per unit m_b, v_ab'·∇_a W_ab', μ_ab', the gradient ∇_a W_ab', the viscous factor),
     or a zero gradient factor when the image is outside the support."""
@@ -57,13 +59,13 @@ def _image_pair(xa, ya, za, ua, va, wa, xb, yb, zb, ub, vb, wb, nx, ny, nz, c, h
     r2 = rx * rx + ry * ry + rz * rz
     if r2 >= support2:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    q = math.sqrt(r2) * inv_h
+    q = math.sqrt(r2) / h
     t = 1.0 - 0.5 * q
     f = grad_scale * t * t * t
     gx = f * rx
     gy = f * ry
     gz = f * rz
-    vn = ub * nx + vb * ny + wb * nz
+    vn = ub * nx + vb * ny + wb * nz - wall_un
     vx = ua - (ub - 2.0 * vn * nx)
     vy = va - (vb - 2.0 * vn * ny)
     vz = wa - (wb - 2.0 * vn * nz)
@@ -85,7 +87,7 @@ def _image_pair(xa, ya, za, ua, va, wa, xb, yb, zb, ub, vb, wb, nx, ny, nz, c, h
 
 @njit(cache=True, parallel=True)
 def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index,
-                  block_start, symmetric, planes, mirrored, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                  block_start, symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
                   smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
                   artificial_viscosity_alpha, acceleration, density_rate, max_mu):
     dim = pos.shape[1]
@@ -94,7 +96,6 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
     support = 2.0 * h
     support2 = support * support
     eta2 = 0.01 * h * h
-    inv_h = 1.0 / h
     grad_scale = -5.0 * normalisation / (h * h)
     visc4 = 4.0 * laminar_viscosity
     use_av = artificial_viscosity_alpha > 0.0
@@ -114,10 +115,8 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                 # is any wall within the support of a?  (an image pair needs d_a + d_b < 2h)
                 near = False
                 for p in range(n_planes):
-                    if mirrored[p]:
-                        d = _plane_distance(xa, ya, za, planes, p, dim)[0]
-                        if d < support:
-                            near = True
+                    if _plane_distance(xa, ya, za, planes, p, dim)[0] < support:
+                        near = True
                 if has_bed and not near:
                     zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
                     if (za - zb) / math.sqrt(1.0 + sx * sx + sy * sy) < support:
@@ -148,9 +147,9 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                     pb = p_over_rho2[b]
                     cb = sound_speed[b]
                     for w in range(n_planes + 1):
+                        un = 0.0
                         if w < n_planes:
-                            if not mirrored[w]:
-                                continue
+                            un = plane_normal_speed[w]
                             if dim == 3:
                                 nx, ny, nz = planes[w, 3], planes[w, 4], planes[w, 5]
                                 c = planes[w, 0] * nx + planes[w, 1] * ny + planes[w, 2] * nz
@@ -173,7 +172,7 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                             continue
                         pb_image = pb + hydro * d_b * nz / (rho_b * rho_b)
                         ok, fx, fy, fz, vdg, mu, gx, gy, gz, visc, av, vn = _image_pair(
-                            xa, ya, za, ua, va, wa, xb, yb, zb_, ub, vb, wb, nx, ny, nz, c, h, inv_h, support2,
+                            xa, ya, za, ua, va, wa, xb, yb, zb_, ub, vb, wb, nx, ny, nz, c, un, h, support2,
                             eta2, grad_scale, visc4, use_av, artificial_viscosity_alpha, ca, cb, rho_a, rho_b,
                             pa, pb_image)
                         if not ok:
@@ -210,18 +209,19 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
 
 
 def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index, block_start,
-                         symmetric, planes, mirrored, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                         symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
                          smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
                          artificial_viscosity_alpha, acceleration, density_rate, max_mu):
     """Add the wall images' pair terms (module docstring) to ``acceleration``, ``density_rate`` and
     ``max_mu`` (after forces.interactions, whose neighbour list and blocks this pass reuses).
 
-    ``planes``: wall planes (point, unit normal into the fluid); ``mirrored[p]``: whether plane p
-    takes images (False for moving planes); the bed height field takes images when it has more
+    ``planes``: wall planes (point, unit normal into the fluid); ``plane_normal_speed[p]``: U·n of
+    plane p (the piston; 0 for fixed walls); the bed height field takes images when it has more
     than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror)."""
     args = (np.ascontiguousarray(pos), np.ascontiguousarray(vel), rho, mass,
             np.ascontiguousarray(p_over_rho2, dtype=np.float64), np.ascontiguousarray(sound_speed, dtype=np.float64),
-            nbr_start, nbr_index, block_start, bool(symmetric), planes, np.asarray(mirrored, dtype=np.bool_),
+            nbr_start, nbr_index, block_start, bool(symmetric), planes,
+            np.ascontiguousarray(plane_normal_speed, dtype=np.float64),
             bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing), float(smoothing_length),
             float(normalisation), float(reference_density), float(image_gravity), float(laminar_viscosity),
             float(artificial_viscosity_alpha), acceleration, density_rate, max_mu)

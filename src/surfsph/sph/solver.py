@@ -312,6 +312,7 @@ class Simulation:
     def _update_moving(self, t: float) -> None:
         disp = np.asarray(self.moving_displacement_fn(t), dtype=np.float64)
         self._moving_disp = disp
+        self._moving_time = t
         if self.moving_base.shape[0]:
             np.add(self.moving_base, disp, out=self.moving_pos)
 
@@ -444,17 +445,24 @@ class Simulation:
             self._add_gradient_correction(pos, vel, rho, moments_ready)
 
     def _add_wall_images(self, pos, vel, rho) -> None:
-        """Mirror images across the fixed analytic walls and the bed (mirror.py), added to self.acc,
+        """Mirror images across the analytic wall planes (moving ones at their velocity) and the bed
+        (mirror.py), added to self.acc,
         self.drho and self.max_mu after the standard pass."""
         s = self.settings
         h = s.smoothing_length_m
         w = self.walls
         planes = self._current_planes()
-        mirrored = np.ones(planes.shape[0], dtype=np.bool_)
-        for r in w.moving_plane_rows:
-            mirrored[r] = False
+        normal_speed = np.zeros(planes.shape[0])
+        if w.moving_plane_rows:
+            # the moving planes' velocity U (central difference of the prescribed displacement)
+            eps = 1e-6
+            u = (np.asarray(self.moving_displacement_fn(self._moving_time + eps), dtype=np.float64)
+                 - np.asarray(self.moving_displacement_fn(self._moving_time - eps), dtype=np.float64)) / (2.0 * eps)
+            d = s.dim
+            for r in w.moving_plane_rows:
+                normal_speed[r] = float(u @ planes[r, d:2 * d])
         mirror.add_image_increments(pos, vel, rho, self.mass, self.record[:, forces.R_P], self.record[:, forces.R_C],
-                                    self.ff_start, self.ff_index, self.ff_blocks, s.pair_symmetry, planes, mirrored,
+                                    self.ff_start, self.ff_index, self.ff_blocks, s.pair_symmetry, planes, normal_speed,
                                     w.bed_heights, w.bed_origin_x, w.bed_origin_y, w.bed_spacing, h,
                                     kernels.wendland_normalisation(h, s.dim), s.reference_density_kg_m3,
                                     s.gravity_m_s2, s.laminar_viscosity_m2_s, s.artificial_viscosity_alpha,
