@@ -150,6 +150,31 @@ def test_hydrostatic_tank_kinetic_energy_decays_with_dissipation(physics, make_t
     assert r["bin_rel_error_max"] < 0.02
 
 
+MIRROR_WALLS = {"boundary_model": "analytic", "wall_images": "mirror", "boundary_force_coefficient_2d": 0.1}
+
+
+def test_hydrostatic_tank_with_mirror_walls(physics, make_tank, record_property):
+    """The tank and criteria of :func:`test_hydrostatic_tank` with the wall option that supplies the
+    missing pressure itself: analytic walls with the fluid's mirror images (physics.wall_images =
+    mirror, free slip, hydrostatic image pressure; surfsph.sph.mirror), the Monaghan–Kajtar force
+    kept at k_MK = 0.1 as the guard against penetration, and C = 0.2 (at methods.md's 0.3 the
+    predictor–corrector's acoustic growth, tests/test_stability.py, puts ±1 % of noise on the
+    binned pressure: 2.8 %).  Measured: bins +1.2 to +1.9 % (max 1.91 %, close to the limit: the
+    kernel's lattice moment, §9 of docs/validation.md), surface 0.7 mm above the SWL, lowest
+    particle 0.6 dx above the floor, kinetic energy at most 0.25 J.
+    The same k_MK without images lets the column sink by 0.9 dx (bins −21 %)."""
+    physics.update(MIRROR_WALLS, cfl_factor=0.2)
+    dx = 0.02
+    r = run_hydrostatic(physics, make_tank, dx=dx)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    assert r["mass_change"] == 0.0
+    assert r["z_min_ever"] > 0.0, "penetration of the bed"
+    assert r["lowest_particle_max_over_columns"] < dx, "gap larger than dx/2 at the floor"
+    assert abs(r["surface_drop"]) < 0.5 * dx
+    assert r["bin_rel_error_max"] < 0.02, f"interior pressure off by {r['bin_rel_error']}"
+    assert r["ke_max"] < 0.01 * 0.5 * 1000.0 * G * 0.5**2 * 1.0
+
+
 # --------------------------------------------------------------------------- (b) dam break
 def _martin_moyce(reference_dir):
     with open(reference_dir / "dambreak_martin_moyce.csv") as fh:
@@ -195,6 +220,30 @@ def test_dambreak_front_martin_moyce(physics, make_dambreak, reference_dir, reco
 @pytest.mark.slow
 def test_dambreak_front_martin_moyce_fine(physics, make_dambreak, reference_dir, record_property):
     """As above at a/dx = 40 (methods.md §13's resolution for the ≈ 0.15 statement)."""
+    times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, 40)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+def test_dambreak_front_with_mirror_walls(physics, make_dambreak, reference_dir, record_property):
+    """The dam break of :func:`test_dambreak_front_martin_moyce` (a/dx = 20, same front, time shift
+    and tolerance 0.15) with mirror walls and k_MK = 0.1 (:data:`MIRROR_WALLS`).  Measured: max
+    |ΔZ| 0.089 (defaults 0.260).  The front's early lead came from the wall force's strength:
+    k_MK = 0.1 without images gives 0.098 here, but then the hydrostatic column sinks by 0.9 dx
+    (:func:`test_hydrostatic_tank_with_mirror_walls`); images with k_MK = 1.0 give 0.185, and with
+    k_MK = 0 a particle goes through the floor at the toe (t = 0.055 s)."""
+    physics.update(MIRROR_WALLS)
+    times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, 20)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+@pytest.mark.slow
+def test_dambreak_front_with_mirror_walls_fine(physics, make_dambreak, reference_dir, record_property):
+    """As above at a/dx = 40 (methods.md §13's resolution).  Measured: max |ΔZ| 0.094 (defaults 0.196)."""
+    physics.update(MIRROR_WALLS)
     times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, 40)
     _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
             max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
