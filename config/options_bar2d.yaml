@@ -6,7 +6,7 @@
 # option is not measured here (README, "What the scene models").
 #   snakemake --cores 2 --set-threads simulate=1 --configfile config/options_bar2d.yaml
 run_cases: [bar2d, bar2d_fast, bar2d_fast_verlet, bar2d_c0, bar2d_float32, bar2d_full_lists, bar2d_kgc,
-            bar2d_wall_depth]
+            bar2d_wall_depth, bar2d_mirror]
 
 cases:
   bar2d:
@@ -85,3 +85,13 @@ cases:
     variant_of: bar2d
     overrides:
       physics: {boundary_force_depth: wall}
+  bar2d_mirror:
+    description: "bar2d with analytic walls, the fluid's mirror images across walls, bed and piston, k_MK 0.1"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: mirror_walls
+    variant_of: bar2d
+    overrides:
+      physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 0.1}

@@ -19,6 +19,7 @@ REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config" / "config.yaml"
 CI = REPO / "config" / "ci.yaml"
 QUICK = REPO / "config" / "quick.yaml"
+OPTIONS_2D = REPO / "config" / "options_bar2d.yaml"
 
 
 def write(tmp_path: Path, data, name="c.yaml") -> Path:
@@ -32,7 +33,8 @@ def raw() -> dict:
     return read_yaml(CONFIG)
 
 
-@pytest.mark.parametrize("files", [[CONFIG], [CONFIG, CI], [CONFIG, QUICK]], ids=["full", "ci", "quick"])
+@pytest.mark.parametrize("files", [[CONFIG], [CONFIG, CI], [CONFIG, QUICK], [CONFIG, OPTIONS_2D]],
+                         ids=["full", "ci", "quick", "options_bar2d"])
 def test_shipped_configs_validate(files):
     cfg = load_config(files)
     for case in cfg["run_cases"]:
