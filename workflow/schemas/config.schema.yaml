@@ -350,8 +350,9 @@ properties:
           piston at its velocity) and the bed, the pair terms of the fluid particles' mirror images
           (free slip, image pressure p + 2 rho0 g d n_z), so the wall supplies the kernel's missing pressure,
           density rate and viscous terms itself; the Monaghan-Kajtar force stays as the guard
-          against penetration. "none" = the Monaghan-Kajtar force alone (methods.md). An issue-3
-          option (docs/validation.md).
+          against penetration (measured with k_MK = 0.1; 0 lets a fast particle through the floor).
+          "none" = the Monaghan-Kajtar force alone (methods.md). An issue-3 option
+          (docs/validation.md 3e'').
         type: string
         enum: [none, mirror]
         default: none
@@ -445,7 +446,10 @@ properties:
         default: {}
         properties:
           mode:
-            description: none = the standard symmetric SPH gradient (methods.md section 3); kgc = corrected.
+            description: >-
+              none = the standard symmetric SPH gradient (methods.md section 3); kgc = corrected
+              (not conservative: over the 40 s 2D bar line the particles pack and the water level
+              falls 4-12 cm, docs/validation.md 8.6).
             type: string
             enum: [none, kgc]
             default: none
