@@ -25,14 +25,18 @@ def _report(record_property, **values):
 
 
 # --------------------------------------------------------------------------- (a) hydrostatic tank
-def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settling_s=0.5):
-    """Run the 1 m × 0.5 m tank and collect the diagnostics used by the test (also used by docs).
+def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settling_s=0.5, dim=2,
+                    width_m=1.0, depth_m=0.5):
+    """Run the tank (2D: width_m × depth_m; 3D: a width_m × width_m box) and collect the diagnostics
+    used by the tests (also used by docs).
 
     Like every production scene (config run.settling_duration_s, default 0.5 s), the tank first
     settles with damped velocities for ``settling_s`` (t < 0); all measures are taken for t > 0.
+    Interior: 0.2 W < x (and y) < 0.8 W, depth bins of 0.1 D from 0.2 D to 0.8 D.
     """
-    sim = make_tank(physics, dx=dx, settling_duration_s=settling_s)
-    D = 0.5
+    sim = make_tank(physics, dx=dx, settling_duration_s=settling_s, dim=dim, width_m=width_m, depth_m=depth_m)
+    D = depth_m
+    W = width_m
     n_samples = int(round(t_end / 0.02))
     ke, times = [], []
     m0 = sim.mass.sum()
@@ -45,22 +49,24 @@ def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settl
         d = sim.diagnostics()
         ke.append(d["kinetic_energy_j"])
         times.append(t)
-        z_min_ever = min(z_min_ever, float(sim.pos[:, 1].min()))
+        z_min_ever = min(z_min_ever, float(sim.pos[:, -1].min()))
         if t >= t_end - average_s - 1e-9:
             p = sim.settings.tait_stiffness_pa * ((sim.rho / sim.settings.reference_density_kg_m3)
                                                   ** sim.settings.tait_exponent - 1.0)
             late.append((sim.pos.copy(), p))
     ke = np.asarray(ke)
-    # pressure per depth bin (interior: 0.2 <= x <= 0.8, 0.1 <= z <= 0.4), averaged over the last 0.2 s
-    edges = np.arange(0.1, 0.4 + 1e-9, 0.05)
+    # pressure per depth bin (interior: 0.2 W <= x (, y) <= 0.8 W, 0.2 D <= z <= 0.8 D), averaged over the last 0.2 s
+    edges = np.arange(0.2 * D, 0.8 * D + 1e-9, 0.1 * D)
     p_sum = np.zeros(edges.size - 1)
     z_sum = np.zeros(edges.size - 1)
     count = np.zeros(edges.size - 1)
     rel_all = []
     surface, floor_gap = [], []
     for pos, p in late:
-        x, z = pos[:, 0], pos[:, 1]
-        inner = (x > 0.2) & (x < 0.8)
+        x, z = pos[:, 0], pos[:, -1]
+        inner = (x > 0.2 * W) & (x < 0.8 * W)
+        if dim == 3:
+            inner &= (pos[:, 1] > 0.2 * W) & (pos[:, 1] < 0.8 * W)
         b = np.digitize(z, edges) - 1
         ok = inner & (b >= 0) & (b < edges.size - 1)
         np.add.at(p_sum, b[ok], p[ok])
@@ -69,6 +75,8 @@ def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settl
         ph = 1000.0 * G * (D - z[ok])
         rel_all.append((p[ok] - ph) / ph)
         cols = np.floor(x[inner] / dx).astype(int)
+        if dim == 3:  # one column per (x, y) cell
+            cols = cols * (int(W / dx) + 2) + np.floor(pos[inner, 1] / dx).astype(int)
         top = np.full(cols.max() + 1, -np.inf)
         np.maximum.at(top, cols, z[inner])
         bottom = np.full(cols.max() + 1, np.inf)
@@ -90,6 +98,20 @@ def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settl
     }
 
 
+def _check_hydrostatic(r, dx, ke_scale_j):
+    """The criteria of :func:`test_hydrostatic_tank` on a :func:`run_hydrostatic` result."""
+    assert r["mass_change"] == 0.0
+    assert r["z_min_ever"] > 0.0, "penetration of the bed"
+    assert r["lowest_particle_max_over_columns"] < dx, "gap larger than dx/2 at the floor"
+    assert abs(r["surface_drop"]) < 0.5 * dx
+    assert r["bin_rel_error_max"] < 0.02, f"interior pressure off by {r['bin_rel_error']}"
+    assert r["ke_max"] < 0.01 * ke_scale_j
+
+
+# the 2D tank's potential-energy scale per metre of width, ρ g D² W / 2 [J]
+TANK_2D_ENERGY_J = 0.5 * 1000.0 * G * 0.5**2 * 1.0
+
+
 @pytest.mark.xfail(reason='Open (issue 3): binned interior pressure is up to 7.5 % off ρ0 g (SWL − z) with the defaults (k_MK = 1.0 lifts the column by dx/2); 2.7-3.1 % at the balance k_MK = 0.64 with either wall model (criterion 2 %; docs/validation.md §8). Bug report, not a tolerance to widen.', strict=False, raises=AssertionError)
 def test_hydrostatic_tank(physics, make_tank, record_property):
     """2D tank 1 m × 0.5 m, dx = 0.02, defaults, 0.5 s settling then 1.5 s (methods.md §13 / §4).
@@ -104,14 +126,9 @@ def test_hydrostatic_tank(physics, make_tank, record_property):
     dx = 0.02
     r = run_hydrostatic(physics, make_tank, dx=dx)
     _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
-    assert r["mass_change"] == 0.0
-    assert r["z_min_ever"] > 0.0, "penetration of the bed"
-    assert r["lowest_particle_max_over_columns"] < dx, "gap larger than dx/2 at the floor"
-    assert abs(r["surface_drop"]) < 0.5 * dx
-    assert r["bin_rel_error_max"] < 0.02, f"interior pressure off by {r['bin_rel_error']}"
     # the acoustic noise left after settling stays small: below 1 % of the column's potential
     # energy scale per unit width, ρ g D² W / 2 (= 1226 J here); measured ≈ 0.03 %
-    assert r["ke_max"] < 0.01 * 0.5 * 1000.0 * G * 0.5**2 * 1.0
+    _check_hydrostatic(r, dx, TANK_2D_ENERGY_J)
 
 
 def test_hydrostatic_tank_with_gradient_correction(physics, make_tank, record_property):
@@ -128,12 +145,7 @@ def test_hydrostatic_tank_with_gradient_correction(physics, make_tank, record_pr
     dx = 0.02
     r = run_hydrostatic(physics, make_tank, dx=dx)
     _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
-    assert r["mass_change"] == 0.0
-    assert r["z_min_ever"] > 0.0, "penetration of the bed"
-    assert r["lowest_particle_max_over_columns"] < dx, "gap larger than dx/2 at the floor"
-    assert abs(r["surface_drop"]) < 0.5 * dx
-    assert r["bin_rel_error_max"] < 0.02, f"interior pressure off by {r['bin_rel_error']}"
-    assert r["ke_max"] < 0.01 * 0.5 * 1000.0 * G * 0.5**2 * 1.0
+    _check_hydrostatic(r, dx, TANK_2D_ENERGY_J)
 
 
 @pytest.mark.xfail(reason='Open (issue 3): with δ-SPH + α = 0.01 the kinetic energy decays (first to last quarter 0.30 → 0.12 J) but the binned pressure is 9.4 % off with the default k_MK = 1.0 (criterion 2 %; docs/validation.md §8.5, §9).', strict=False, raises=AssertionError)
@@ -167,12 +179,42 @@ def test_hydrostatic_tank_with_mirror_walls(physics, make_tank, record_property)
     dx = 0.02
     r = run_hydrostatic(physics, make_tank, dx=dx)
     _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
-    assert r["mass_change"] == 0.0
-    assert r["z_min_ever"] > 0.0, "penetration of the bed"
-    assert r["lowest_particle_max_over_columns"] < dx, "gap larger than dx/2 at the floor"
-    assert abs(r["surface_drop"]) < 0.5 * dx
-    assert r["bin_rel_error_max"] < 0.02, f"interior pressure off by {r['bin_rel_error']}"
-    assert r["ke_max"] < 0.01 * 0.5 * 1000.0 * G * 0.5**2 * 1.0
+    _check_hydrostatic(r, dx, TANK_2D_ENERGY_J)
+
+
+TANK_3D = {"dim": 3, "width_m": 0.4, "depth_m": 0.48, "dx": 0.04}
+# the 3D box's potential-energy scale ρ g D² W² / 2 [J]
+TANK_3D_ENERGY_J = 0.5 * 1000.0 * G * 0.48**2 * 0.4**2
+
+
+@pytest.mark.xfail(reason="Open (issue 3): with the defaults (particle walls, k_MK 0.4 in 3D) a particle in a bottom "
+                          "corner of the box goes through the floor during the settling (t = -0.39 s at dx 0.04, "
+                          "-0.46 s at dx 0.02; docs/validation.md 3e'').", strict=False,
+                   raises=(AssertionError, SimulationUnstable))
+def test_hydrostatic_tank_3d(physics, make_tank, record_property):
+    """methods.md §13's hydrostatic tank in 3D: a 0.4 m × 0.4 m box, 0.48 m deep, dx = 0.04 (12
+    layers, 1 200 particles), defaults, 0.5 s settling then 1.5 s.  The criteria of the 2D test:
+    binned interior pressure within 2 % (0.2 W < x, y < 0.8 W, bins of 0.1 D), nothing through the
+    floor, lowest particle of every interior column within dx of it, surface within 0.5 dx, mass
+    exact, kinetic energy below 1 % of ρ g D² W²/2."""
+    r = run_hydrostatic(physics, make_tank, **TANK_3D)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    _check_hydrostatic(r, TANK_3D["dx"], TANK_3D_ENERGY_J)
+
+
+@pytest.mark.xfail(reason="Open (issue 3): with mirror walls (k_MK 0.03 in 3D, C 0.2) the 3D box holds, but the column "
+                          "stands 5.5 mm (0.14 dx) high on a lifted bottom layer and the top bin is 7.1 % off "
+                          "(1.6-3.4 % below it; dx 0.04); k_MK 0.1 lifts it by 23 mm, k_MK 0 leaks at a corner "
+                          "(docs/validation.md 3e'').", strict=False, raises=(AssertionError, SimulationUnstable))
+def test_hydrostatic_tank_3d_with_mirror_walls(physics, make_tank, record_property):
+    """The 3D box of :func:`test_hydrostatic_tank_3d` with mirror walls (analytic walls +
+    ``wall_images: mirror``) and k_MK = 0.03 — the 2D set-up's k_MK 0.1 as the same fraction (1/6)
+    of the t = 0 balance value (0.19 in 3D, 0.62 in 2D) — at C = 0.2; same criteria."""
+    physics.update(boundary_model="analytic", wall_images="mirror", boundary_force_coefficient_3d=0.03,
+                   cfl_factor=0.2)
+    r = run_hydrostatic(physics, make_tank, **TANK_3D)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    _check_hydrostatic(r, TANK_3D["dx"], TANK_3D_ENERGY_J)
 
 
 # --------------------------------------------------------------------------- (b) dam break

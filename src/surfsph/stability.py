@@ -89,20 +89,30 @@ CSV_FIELDS = (
 # =========================================================================== scene builders
 def build_tank(physics: dict, *, dx: float = 0.02, width_m: float = 1.0, depth_m: float = 0.5,
                wall_height_m: float | None = None, overhang: bool = True, fall_height_m: float | None = None,
-               **sim_kwargs):
-    """2D hydrostatic tank (methods.md §13): fluid lattice hanging from the SWL, hydrostatic density,
-    mass ρ dx², boundary particles at dx/β on the floor and both walls, wall planes for the checks.
-    ``fall_height_m`` (default: the depth) sets c0 by methods.md §2's rule.
+               dim: int = 2, **sim_kwargs):
+    """Hydrostatic tank (methods.md §13): fluid lattice hanging from the SWL, hydrostatic density,
+    mass ρ dx^dim, boundary particles at dx/β on the floor and the walls, wall planes for the checks.
+    ``fall_height_m`` (default: the depth) sets c0 by methods.md §2's rule.  ``dim = 3``: a square
+    box width_m × width_m (``overhang`` does not apply: geometry.box_walls_3d).
     (Same construction as tests/conftest.py ``build_tank``.)"""
     from .sph import geometry
     from .sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
 
-    s = SolverSettings.from_config(physics, 2, dx, depth_m=depth_m,
+    s = SolverSettings.from_config(physics, dim, dx, depth_m=depth_m,
                                    fall_height_m=depth_m if fall_height_m is None else fall_height_m,
                                    still_water_level_m=depth_m)
+    top = wall_height_m if wall_height_m is not None else depth_m + 0.3
+    if dim == 3:
+        fluid = geometry.fill_fluid(dx, (0.0, width_m), depth_m, y_range=(0.0, width_m))
+        rho = hydrostatic_density(fluid[:, 2], depth_m, s)
+        bnd = geometry.box_walls_3d(dx / s.boundary_spacing_ratio, width_m, width_m, top)
+        w = width_m
+        walls = Walls(planes=np.array([[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0], [w, 0, 0, -1.0, 0, 0],
+                                       [0, 0, 0, 0, 1.0, 0], [0, w, 0, 0, -1.0, 0]], dtype=float))
+        return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**3, bnd, [-0.1, -0.1, -0.1],
+                          [w + 0.1, w + 0.1, top + 0.2], walls=walls, **sim_kwargs)
     fluid = geometry.fill_fluid(dx, (0.0, width_m), depth_m)
     rho = hydrostatic_density(fluid[:, 1], depth_m, s)
-    top = wall_height_m if wall_height_m is not None else depth_m + 0.3
     bnd = geometry.box_walls_2d(dx / s.boundary_spacing_ratio, width_m, top,
                                 overhang_m=s.support_radius_m if overhang else 0.0)
     walls = Walls(planes=np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [width_m, 0.0, -1.0, 0.0]]))
