@@ -135,6 +135,46 @@ def test_images_across_a_sloping_bed_equal_explicit_ghosts_2d(physics_defaults, 
     _compare(acc, drho, ref_acc[:m], ref_drho[:m])
 
 
+def _corner_fluid(dim, rng, n_side=7):
+    """A jittered lattice block in the corner of the planes x_i = 0 (i < dim), first layers dx/2 off each."""
+    axes = [(np.arange(n_side) + 0.5) * DX for _ in range(dim)]
+    pos = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+    pos += rng.uniform(-0.15, 0.15, pos.shape) * DX
+    vel = rng.uniform(-0.1, 0.1, pos.shape)
+    rho = RHO0 * (1.0 + 0.003 * rng.uniform(-1.0, 1.0, pos.shape[0]))
+    return pos, vel, rho, np.full(pos.shape[0], RHO0 * DX**dim)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("pair_symmetry", [True, False])
+def test_images_in_a_corner_equal_explicit_ghosts(physics_defaults, dim, pair_symmetry):
+    """A corner of orthogonal walls (2D: floor and piston; 3D: floor and two side walls, the piston
+    being the x wall): the images across every set of the walls (single, double and, in 3D, the
+    triple image) are the fluid continued through the corner, so the sums must again equal those of
+    explicit ghosts.  The x wall moves at U = 0.25 m/s along x (a piston)."""
+    rng = np.random.default_rng(3 + dim)
+    pos, vel, rho, mass = _corner_fluid(dim, rng)
+    s = _settings(physics_defaults, dim, pair_symmetry, 0.05)
+    eye = np.eye(dim)
+    planes = np.array([[*np.zeros(dim), *eye[i]] for i in range(dim)])
+    u_wall = 0.25 * eye[0]
+    acc, drho = _evaluate(s, pos, vel, rho, mass, Walls(planes=planes, moving_plane_rows=(0,)), u_wall)
+    ghosts_x, ghosts_v = [], []
+    for mask in range(1, 1 << dim):
+        gx, gv = pos.copy(), vel.copy()
+        for i in range(dim):
+            if mask & (1 << i):
+                gx, gv = _mirror(gx, gv, eye[i], 0.0, u_wall if i == 0 else None)
+        ghosts_x.append(gx)
+        ghosts_v.append(gv)
+    n_img = len(ghosts_x)
+    m = pos.shape[0]
+    ref_acc, ref_drho = _evaluate(s, np.vstack([pos, *ghosts_x]), np.vstack([vel, *ghosts_v]),
+                                  np.tile(rho, n_img + 1), np.tile(mass, n_img + 1),
+                                  Walls(planes=np.zeros((0, 2 * dim))))
+    _compare(acc, drho, ref_acc[:m], ref_drho[:m])
+
+
 def test_images_need_analytic_walls(physics_defaults):
     physics = copy.deepcopy(physics_defaults)
     physics.update(boundary_model="particles", wall_images="mirror")

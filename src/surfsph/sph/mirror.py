@@ -45,30 +45,27 @@ WALL_IMAGE_MODES = ("none", "mirror")
 
 
 @njit(cache=True, inline="always")
-def _image_pair(xa, ya, za, ua, va, wa, xb, yb, zb, ub, vb, wb, nx, ny, nz, c, wall_un, h, support2, eta2,
-                grad_scale, visc4, use_av, alpha, ca, cb, rho_a, rho_b, pa_term, pb_image_term):
-    """Pair terms of fluid a with the image of b across the plane n·x = c moving with normal speed
-    ``wall_un`` (free slip: v_b' = v_b − 2 ((v_b − U)·n) n).
+def _image_pair(xa, ya, za, ua, va, wa, xi, yi, zi, ui, vi, wi, h, support2, eta2, grad_scale, visc4, use_av,
+                alpha, ca, cb, rho_a, rho_b, pa_term, pb_image_term):
+    """Pair terms of fluid a with an image at (xi, yi, zi) moving at (ui, vi, wi).
 
-    Returns (F_a per unit m_b, v_ab'·∇_a W_ab', μ_ab', the gradient ∇_a W_ab', the viscous factor),
-    or a zero gradient factor when the image is outside the support."""
-    d_b = xb * nx + yb * ny + zb * nz - c
-    rx = xa - (xb - 2.0 * d_b * nx)
-    ry = ya - (yb - 2.0 * d_b * ny)
-    rz = za - (zb - 2.0 * d_b * nz)
+    Returns (inside the support?, F_a per unit m_b, v_ai·∇_a W_ai, μ_ai, ∇_a W_ai, the viscous
+    factor, the AV term, v_ai)."""
+    rx = xa - xi
+    ry = ya - yi
+    rz = za - zi
     r2 = rx * rx + ry * ry + rz * rz
     if r2 >= support2:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     q = math.sqrt(r2) / h
     t = 1.0 - 0.5 * q
     f = grad_scale * t * t * t
     gx = f * rx
     gy = f * ry
     gz = f * rz
-    vn = ub * nx + vb * ny + wb * nz - wall_un
-    vx = ua - (ub - 2.0 * vn * nx)
-    vy = va - (vb - 2.0 * vn * ny)
-    vz = wa - (wb - 2.0 * vn * nz)
+    vx = ua - ui
+    vy = va - vi
+    vz = wa - wi
     inv_r2e = 1.0 / (r2 + eta2)
     inv_rho_sum = 1.0 / (rho_a + rho_b)
     r_dot_grad = rx * gx + ry * gy + rz * gz
@@ -82,7 +79,13 @@ def _image_pair(xa, ya, za, ua, va, wa, xb, yb, zb, ub, vb, wb, nx, ny, nz, c, w
     fx = visc * vx - p_term * gx
     fy = visc * vy - p_term * gy
     fz = visc * vz - p_term * gz
-    return True, fx, fy, fz, vx * gx + vy * gy + vz * gz, mu, gx, gy, gz, visc, av, vn
+    return True, fx, fy, fz, vx * gx + vy * gy + vz * gz, mu, gx, gy, gz, visc, av, vx, vy, vz
+
+
+#: planes closer than this to orthogonal (|n_p·n_q|) take the double (and triple) images of a corner
+ORTHOGONAL_TOLERANCE = 1e-6
+#: at most this many walls within the support of one pair (a box corner has three, plus the bed)
+MAX_PAIR_WALLS = 6
 
 
 @njit(cache=True, parallel=True)
@@ -106,6 +109,9 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
     n_jb = (n_blocks - colour + 1) // 2
     n_parts = min(n_threads, max(n_jb, 1))
     for part in prange(n_parts):
+        # the walls of one pair: rows nx, ny, nz, U·n, d_a, d_b; and which pairs of them are orthogonal
+        wall = np.empty((MAX_PAIR_WALLS, 6))
+        ortho = np.empty((MAX_PAIR_WALLS, MAX_PAIR_WALLS), dtype=np.bool_)
         for jb in range(part, n_jb, n_parts):
             blk = 2 * jb + colour
             for a in range(block_start[blk], block_start[blk + 1]):
@@ -146,6 +152,9 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                     m_b = mass[b]
                     pb = p_over_rho2[b]
                     cb = sound_speed[b]
+                    # the walls both a and b face within the support: an image across a set of them
+                    # is inside it only if d_a + d_b < 2h for each (|r|² = |r_t|² + Σ (d_a + d_b)²)
+                    m = 0
                     for w in range(n_planes + 1):
                         un = 0.0
                         if w < n_planes:
@@ -168,14 +177,50 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                             c = (xm * nx + ym * ny + zbm * nz)
                         d_a = xa * nx + ya * ny + za * nz - c
                         d_b = xb * nx + yb * ny + zb_ * nz - c
-                        if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support:
+                        if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
                             continue
-                        pb_image = pb + hydro * d_b * nz / (rho_b * rho_b)
-                        ok, fx, fy, fz, vdg, mu, gx, gy, gz, visc, av, vn = _image_pair(
-                            xa, ya, za, ua, va, wa, xb, yb, zb_, ub, vb, wb, nx, ny, nz, c, un, h, support2,
-                            eta2, grad_scale, visc4, use_av, artificial_viscosity_alpha, ca, cb, rho_a, rho_b,
-                            pa, pb_image)
-                        if not ok:
+                        wall[m, 0] = nx
+                        wall[m, 1] = ny
+                        wall[m, 2] = nz
+                        wall[m, 3] = un
+                        wall[m, 4] = d_a
+                        wall[m, 5] = d_b
+                        m += 1
+                    for i in range(m):
+                        for j in range(m):
+                            dot = wall[i, 0] * wall[j, 0] + wall[i, 1] * wall[j, 1] + wall[i, 2] * wall[j, 2]
+                            ortho[i, j] = abs(dot) < ORTHOGONAL_TOLERANCE
+                    # every set of mutually orthogonal walls: the image reflected across each of them
+                    for mask in range(1, 1 << m):
+                        ok_set = True
+                        for i in range(m):
+                            if mask & (1 << i):
+                                for j in range(i + 1, m):
+                                    if mask & (1 << j) and not ortho[i, j]:
+                                        ok_set = False
+                        if not ok_set:
+                            continue
+                        xi, yi, zi_, ui, vi, wi = xb, yb, zb_, ub, vb, wb
+                        hyd_b = 0.0
+                        hyd_a = 0.0
+                        for i in range(m):
+                            if mask & (1 << i):
+                                nx, ny, nz = wall[i, 0], wall[i, 1], wall[i, 2]
+                                s2 = 2.0 * wall[i, 5]
+                                xi -= s2 * nx
+                                yi -= s2 * ny
+                                zi_ -= s2 * nz
+                                vn2 = 2.0 * (ub * nx + vb * ny + wb * nz - wall[i, 3])
+                                ui -= vn2 * nx
+                                vi -= vn2 * ny
+                                wi -= vn2 * nz
+                                hyd_b += wall[i, 5] * nz
+                                hyd_a += wall[i, 4] * nz
+                        pb_image = pb + hydro * hyd_b / (rho_b * rho_b)
+                        inside, fx, fy, fz, vdg, mu, gx, gy, gz, visc, av, vx, vy, vz = _image_pair(
+                            xa, ya, za, ua, va, wa, xi, yi, zi_, ui, vi, wi, h, support2, eta2, grad_scale, visc4,
+                            use_av, artificial_viscosity_alpha, ca, cb, rho_a, rho_b, pa, pb_image)
+                        if not inside:
                             continue
                         ax += m_b * fx
                         ay += m_b * fy
@@ -184,18 +229,22 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                         if mu > mu_max:
                             mu_max = mu
                         if symmetric and b != a:
-                            # b with a's image: the R-image of a's terms, with a's image pressure
-                            pa_image = pa + hydro * d_a * nz / (rho_a * rho_a)
-                            p_term_b = pb + pa_image + av
-                            # F_b = −R(visc v_ab' − p_term_b ∇_a W_ab')
-                            ex = visc * (ua - (ub - 2.0 * vn * nx)) - p_term_b * gx
-                            ey = visc * (va - (vb - 2.0 * vn * ny)) - p_term_b * gy
-                            ez = visc * (wa - (wb - 2.0 * vn * nz)) - p_term_b * gz
-                            en = ex * nx + ey * ny + ez * nz
-                            acceleration[b, 0] -= m_a * (ex - 2.0 * en * nx)
+                            # b with a's image: the reflection L of a's terms (L = the product of the
+                            # set's reflections I − 2 n nᵀ), with a's image pressure
+                            p_term_b = pb + pa + hydro * hyd_a / (rho_a * rho_a) + av
+                            ex = visc * vx - p_term_b * gx
+                            ey = visc * vy - p_term_b * gy
+                            ez = visc * vz - p_term_b * gz
+                            for i in range(m):
+                                if mask & (1 << i):
+                                    en = ex * wall[i, 0] + ey * wall[i, 1] + ez * wall[i, 2]
+                                    ex -= 2.0 * en * wall[i, 0]
+                                    ey -= 2.0 * en * wall[i, 1]
+                                    ez -= 2.0 * en * wall[i, 2]
+                            acceleration[b, 0] -= m_a * ex
                             if dim == 3:
-                                acceleration[b, 1] -= m_a * (ey - 2.0 * en * ny)
-                            acceleration[b, zi] -= m_a * (ez - 2.0 * en * nz)
+                                acceleration[b, 1] -= m_a * ey
+                            acceleration[b, zi] -= m_a * ez
                             density_rate[b] += m_a * vdg
                             if mu > max_mu[b]:
                                 max_mu[b] = mu
