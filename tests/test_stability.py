@@ -166,7 +166,7 @@ def test_still_tank_stays_still_with_mirror_walls(physics):
     """The still tank of :func:`test_still_tank_stays_still` (C = 0.2) with mirror walls
     (physics.wall_images = mirror on analytic walls, k_MK = 0.1; surfsph.sph.mirror): each wall's
     images exchange energy with the fluid as fluid pairs do, so the tank must stay as still.
-    Measured: 0.18 J in the first quarter, 0.10 J in the last."""
+    Measured (corner images included): 0.19 J in the first quarter, 0.04 J in the last."""
     physics.update(cfl_factor=0.2, boundary_model="analytic", wall_images="mirror", boundary_force_coefficient_2d=0.1)
     _assert_kinetic_energy_does_not_grow("mirror walls", *_still_tank_kinetic_energy(physics))
 

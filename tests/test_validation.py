@@ -39,7 +39,7 @@ def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settl
     W = width_m
     n_samples = int(round(t_end / 0.02))
     ke, times = [], []
-    m0 = sim.mass.sum()
+    m0 = math.fsum(sim.mass)  # exactly rounded: independent of the particle order
     v0 = float(np.sum(sim.mass / sim.rho))
     z_min_ever = math.inf
     late = []
@@ -94,7 +94,7 @@ def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settl
         "ke_first_quarter": float(ke[:q].mean()), "ke_last_quarter": float(ke[-q:].mean()), "ke_max": float(ke.max()),
         "z_min_ever": z_min_ever, "lowest_particle_max_over_columns": float(np.max(floor_gap)),
         "surface_drop": float(D - np.mean(surface)),
-        "mass_change": float(sim.mass.sum() - m0), "volume_drift_rel": float(np.sum(sim.mass / sim.rho) / v0 - 1.0),
+        "mass_change": float(math.fsum(sim.mass) - m0), "volume_drift_rel": float(np.sum(sim.mass / sim.rho) / v0 - 1.0),
     }
 
 
@@ -171,9 +171,9 @@ def test_hydrostatic_tank_with_mirror_walls(physics, make_tank, record_property)
     mirror, free slip, hydrostatic image pressure; surfsph.sph.mirror), the Monaghan–Kajtar force
     kept at k_MK = 0.1 as the guard against penetration, and C = 0.2 (at methods.md's 0.3 the
     predictor–corrector's acoustic growth, tests/test_stability.py, puts ±1 % of noise on the
-    binned pressure: 2.8 %).  Measured: bins +1.2 to +1.9 % (max 1.91 %, close to the limit: the
-    kernel's lattice moment, §9 of docs/validation.md), surface 0.7 mm above the SWL, lowest
-    particle 0.6 dx above the floor, kinetic energy at most 0.25 J.
+    binned pressure: 2.8 % with single images).  Measured with the corner images: bins +1.2 to
+    +1.7 % (max 1.74 %: the kernel's lattice moment, §9 of docs/validation.md), surface within
+    0.1 mm of the SWL, lowest particle 0.6 dx above the floor, kinetic energy at most 0.37 J.
     The same k_MK without images lets the column sink by 0.9 dx (bins −21 %)."""
     physics.update(MIRROR_WALLS, cfl_factor=0.2)
     dx = 0.02
@@ -202,15 +202,15 @@ def test_hydrostatic_tank_3d(physics, make_tank, record_property):
     _check_hydrostatic(r, TANK_3D["dx"], TANK_3D_ENERGY_J)
 
 
-@pytest.mark.xfail(reason="Open (issue 3): with mirror walls (k_MK 0.03 in 3D, C 0.2) the 3D box holds, but the column "
-                          "stands 5.5 mm (0.14 dx) high on a lifted bottom layer and the top bin is 7.1 % off "
-                          "(1.6-3.4 % below it; dx 0.04); k_MK 0.1 lifts it by 23 mm, k_MK 0 leaks at a corner "
-                          "(docs/validation.md 3e'').", strict=False, raises=(AssertionError, SimulationUnstable))
 def test_hydrostatic_tank_3d_with_mirror_walls(physics, make_tank, record_property):
     """The 3D box of :func:`test_hydrostatic_tank_3d` with mirror walls (analytic walls +
-    ``wall_images: mirror``) and k_MK = 0.03 — the 2D set-up's k_MK 0.1 as the same fraction (1/6)
-    of the t = 0 balance value (0.19 in 3D, 0.62 in 2D) — at C = 0.2; same criteria."""
-    physics.update(boundary_model="analytic", wall_images="mirror", boundary_force_coefficient_3d=0.03,
+    ``wall_images: mirror``, corners imaged by their double and triple reflections) and no
+    Monaghan–Kajtar force (k_MK = 0: in still water the images alone hold the fluid), at C = 0.2;
+    same criteria.  Measured: bins −0.1 to −0.7 %, surface 0.3 mm below the SWL, lowest particle
+    0.58 dx above the floor, kinetic energy at most 0.07 J.  With k_MK 0.03 / 0.1 the wall force adds
+    to the images and lifts the column by 7.5 / 22 mm (bins up to 5.2 / 21 %); without the corner
+    images the box loses a corner particle through the floor (docs/validation.md 3e'')."""
+    physics.update(boundary_model="analytic", wall_images="mirror", boundary_force_coefficient_3d=0.0,
                    cfl_factor=0.2)
     r = run_hydrostatic(physics, make_tank, **TANK_3D)
     _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
