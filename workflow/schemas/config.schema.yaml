@@ -350,7 +350,8 @@ properties:
           piston at its velocity) and the bed, the pair terms of the fluid particles' mirror images
           (free slip, image pressure p + 2 rho0 g d n_z), so the wall supplies the kernel's missing pressure,
           density rate and viscous terms itself; the Monaghan-Kajtar force stays as the guard
-          against penetration (measured with k_MK = 0.1; 0 lets a fast particle through the floor).
+          against penetration (measured with k_MK = 0.1 in 2D, where 0 lets a fast particle through
+          the floor; in the 3D still tank k_MK = 0, since any MK force on top lifts the column).
           "none" = the Monaghan-Kajtar force alone (methods.md). An issue-3 option
           (docs/validation.md 3e'').
         type: string
