@@ -20,15 +20,18 @@ the self-image at 2 d_a n), the standard pair terms of forces.interactions with 
 
 With a half list the pair (a, b) is evaluated once: a takes b's image and b takes a's, and since
 x_b − x_a' = −R(x_a − x_b') (R the reflection I − 2 n n) b's terms are R-images of a's with a's image
-pressure.  Images of images (corners) are not added, nor the SPS stress or δ-SPH of the images.
-A moving plane (the piston, velocity U) reflects velocities about its own: v_b' = v_b − 2 ((v_b − U)·n) n.
-Every wall keeps its Monaghan–Kajtar force as the guard against penetration (its k_MK is the
-user's to lower).
+pressure.  Where a pair faces several mutually orthogonal walls (an edge, a box corner) it also
+takes the images across every set of them (reflections in orthogonal planes commute: the image
+across a set T sits at x_b − 2 Σ_T d_b,p n_p, and b's terms are the product of T's reflections
+applied to a's); pairs of non-orthogonal walls take single images only.  The SPS stress and δ-SPH
+of the images are left out.  A moving plane (the piston, velocity U) reflects velocities about its
+own: v_b' = v_b − 2 ((v_b − U)·n) n.  Every wall keeps its Monaghan–Kajtar force as the guard
+against penetration (its k_MK is the user's to lower).
 
-For a planar wall with images the pair sums of a near-wall particle are the sums of the same
-lattice continued through the wall (tests/test_mirror.py: equal to round-off when pressure and
-density are uniform); without gravity's image term the images exchange energy between kinetic
-and internal energy only, like fluid pairs.
+The pair sums of a particle near planar walls are then the sums of the same fluid continued
+through them (tests/test_mirror.py: equal to explicit ghost particles to round-off when the image
+pressure is p_b); with p_b' = p_b the fluid and its images form a mirror-symmetric SPH system, so
+the images exchange energy between kinetic and internal energy only, as fluid pairs do.
 """
 
 from __future__ import annotations
