@@ -282,9 +282,9 @@ def test_dambreak_front_with_mirror_walls(physics, make_dambreak, reference_dir,
     assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
 
 
-@pytest.mark.slow
 def test_dambreak_front_with_mirror_walls_fine(physics, make_dambreak, reference_dir, record_property):
-    """As above at a/dx = 40 (methods.md §13's resolution).  Measured: max |ΔZ| 0.093 (defaults 0.196)."""
+    """As above at a/dx = 40 (methods.md §13's resolution; ≈ 20 s on one thread, so in the normal
+    suite).  Measured: max |ΔZ| 0.093 (defaults 0.196)."""
     physics.update(MIRROR_WALLS)
     times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, 40)
     _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
