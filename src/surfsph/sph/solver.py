@@ -446,8 +446,7 @@ class Simulation:
 
     def _add_wall_images(self, pos, vel, rho) -> None:
         """Mirror images across the analytic wall planes (moving ones at their velocity) and the bed
-        (mirror.py), added to self.acc,
-        self.drho and self.max_mu after the standard pass."""
+        (mirror.py), added to self.acc, self.drho and self.max_mu after the standard pass."""
         s = self.settings
         h = s.smoothing_length_m
         w = self.walls
