@@ -25,15 +25,17 @@ def _final_state(sim):
                                                                                 "step": sim.step}
 
 
-@pytest.mark.parametrize("integrator,walls,sps,correction", [
-    ("predictor_corrector", "particles", "prepass", "none"),
-    ("verlet", "particles", "prepass", "none"),
-    ("predictor_corrector", "analytic", "lagged", "none"),
-    ("predictor_corrector", "particles", "prepass", "kgc"),  # its matrices are per-evaluation temporaries
+@pytest.mark.parametrize("integrator,walls,sps,correction,images", [
+    ("predictor_corrector", "particles", "prepass", "none", "none"),
+    ("verlet", "particles", "prepass", "none", "none"),
+    ("predictor_corrector", "analytic", "lagged", "none", "none"),
+    ("predictor_corrector", "particles", "prepass", "kgc", "none"),  # its matrices are per-evaluation temporaries
+    ("predictor_corrector", "analytic", "prepass", "none", "mirror"),  # the images: a pass on the state
 ])
-def test_restart_is_bitwise_identical(physics, make_dambreak, tmp_path, integrator, walls, sps, correction):
+def test_restart_is_bitwise_identical(physics, make_dambreak, tmp_path, integrator, walls, sps, correction, images):
     physics["integrator"] = integrator
     physics["boundary_model"] = walls
+    physics["wall_images"] = images
     physics["sps"]["coupling"] = sps  # the lagged stress is part of the checkpointed state
     physics["gradient_correction"]["mode"] = correction
     # uninterrupted run (with a checkpoint path too, so that both end with the same final rebuild)
