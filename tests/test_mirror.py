@@ -38,8 +38,9 @@ def _settings(physics_defaults, dim, pair_symmetry, alpha):
 
 
 def _fluid(dim, normal, offset, rng):
-    """A jittered lattice block on the fluid side of the plane n·x = offset, within 4 dx of it
-    (1.5 supports, so every particle near the wall has its whole fluid neighbourhood)."""
+    """A jittered lattice block on the fluid side of the plane n·x = offset, its first layer 0.5 dx
+    from it and 6 layers deep (2.3 supports: a particle within one support of the wall has its whole
+    fluid neighbourhood on the wall side)."""
     n_side = (10, 10, 6) if dim == 3 else (14, 6)
     axes = [np.arange(k) * DX for k in n_side]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)

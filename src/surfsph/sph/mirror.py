@@ -41,7 +41,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .forces import _bed_facet, _by_colour, _plane_distance
+from .forces import _bed_facet, _by_colour
 
 #: physics.wall_images
 WALL_IMAGE_MODES = ("none", "mirror")
@@ -93,7 +93,7 @@ MAX_PAIR_WALLS = 6
 
 @njit(cache=True, parallel=True)
 def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index,
-                  block_start, symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                  block_start, symmetric, plane_frames, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
                   smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
                   artificial_viscosity_alpha, acceleration, density_rate, max_mu):
     dim = pos.shape[1]
@@ -106,7 +106,7 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
     visc4 = 4.0 * laminar_viscosity
     use_av = artificial_viscosity_alpha > 0.0
     hydro = 2.0 * reference_density * image_gravity
-    n_planes = planes.shape[0]
+    n_planes = plane_frames.shape[0]
     has_bed = bed_heights.shape[0] > 1
     n_blocks = block_start.size - 1
     n_jb = (n_blocks - colour + 1) // 2
@@ -124,7 +124,8 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                 # is any wall within the support of a?  (an image pair needs d_a + d_b < 2h)
                 near = False
                 for p in range(n_planes):
-                    if _plane_distance(xa, ya, za, planes, p, dim)[0] < support:
+                    f = plane_frames[p]
+                    if xa * f[0] + ya * f[1] + za * f[2] - f[3] < support:
                         near = True
                 if has_bed and not near:
                     zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
@@ -161,13 +162,9 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                     for w in range(n_planes + 1):
                         un = 0.0
                         if w < n_planes:
-                            un = plane_normal_speed[w]
-                            if dim == 3:
-                                nx, ny, nz = planes[w, 3], planes[w, 4], planes[w, 5]
-                                c = planes[w, 0] * nx + planes[w, 1] * ny + planes[w, 2] * nz
-                            else:
-                                nx, ny, nz = planes[w, 2], 0.0, planes[w, 3]
-                                c = planes[w, 0] * nx + planes[w, 1] * nz
+                            nx, ny, nz = plane_frames[w, 0], plane_frames[w, 1], plane_frames[w, 2]
+                            c = plane_frames[w, 3]
+                            un = plane_frames[w, 4]
                         else:
                             if not has_bed:
                                 continue
@@ -270,10 +267,20 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
     ``planes``: wall planes (point, unit normal into the fluid); ``plane_normal_speed[p]``: U·n of
     plane p (the piston; 0 for fixed walls); the bed height field takes images when it has more
     than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror)."""
+    # each plane once as (n_x, n_y, n_z, c = n·x_0, U·n), n·x = c on the wall (2D: n_y = 0)
+    dim = pos.shape[1]
+    plane_frames = np.zeros((planes.shape[0], 5))
+    if planes.shape[0]:
+        normals = planes[:, dim:2 * dim]
+        plane_frames[:, 0] = normals[:, 0]
+        plane_frames[:, 2] = normals[:, dim - 1]
+        if dim == 3:
+            plane_frames[:, 1] = normals[:, 1]
+        plane_frames[:, 3] = np.sum(normals * planes[:, :dim], axis=1)
+        plane_frames[:, 4] = plane_normal_speed
     args = (np.ascontiguousarray(pos), np.ascontiguousarray(vel), rho, mass,
             np.ascontiguousarray(p_over_rho2, dtype=np.float64), np.ascontiguousarray(sound_speed, dtype=np.float64),
-            nbr_start, nbr_index, block_start, bool(symmetric), planes,
-            np.ascontiguousarray(plane_normal_speed, dtype=np.float64),
+            nbr_start, nbr_index, block_start, bool(symmetric), plane_frames,
             bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing), float(smoothing_length),
             float(normalisation), float(reference_density), float(image_gravity), float(laminar_viscosity),
             float(artificial_viscosity_alpha), acceleration, density_rate, max_mu)
