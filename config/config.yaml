@@ -89,6 +89,7 @@ physics:
   boundary_model: particles       # [seed] MK boundary particles; "analytic": the same force pre-integrated along walls and bed (issue 7 speed option, docs/validation.md)
   wall_stiffening_ratio: 0.3333   # [assumed] analytic walls: below d_s = this x dx the profile grows as 1/d (3D's plain profile peaks at 0.33 dx)
   wall_min_distance_ratio: 0.05   # [assumed] analytic walls: the 1/d growth is capped at d = this x dx
+  wall_guard_ratio: 0.0           # [assumed] analytic walls: >0 = MK force only within this x dx of the wall (guard for mirror walls in 3D)
   shepard_interval_steps: 20      # [seed]; 0 switches the filter off
   integrator: predictor_corrector # [methods]; or "verlet" (one force evaluation per step)
   cfl_factor: 0.3                 # [methods]

@@ -63,6 +63,40 @@ def test_stiffened_profile_only_changes_the_near_wall_part():
     assert plain[0] == 0.0 and stiff[0] > 5 * plain[np.argmin(np.abs(d - 0.5 * DX))]
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_guarded_profile_acts_only_inside_its_range(dim):
+    """physics.wall_guard_ratio (forces.wall_force_profile's guard_distance_m): G_g(d) = G(d) − G(d_g)
+    for d < d_g and 0 beyond, G being the stiffened profile.  So still water at the rest distance dx/2
+    feels nothing, the force is continuous at d_g and still grows towards the wall."""
+    h, db = 1.3 * DX, DX / 3
+    stiff, step = forces.wall_force_profile(dim, h, db, DX / 3, 0.05 * DX)
+    d_guard = 0.25 * DX
+    guarded, _ = forces.wall_force_profile(dim, h, db, DX / 3, 0.05 * DX, guard_distance_m=d_guard)
+    d = np.arange(stiff.size) * step
+    inside = d < d_guard
+    g_at_guard = float(np.interp(d_guard, d, stiff))
+    assert np.all(guarded[~inside] == 0.0)
+    np.testing.assert_allclose(guarded[inside], stiff[inside] - g_at_guard, rtol=0, atol=1e-12 * stiff.max())
+    assert np.all(guarded[inside] >= 0.0)
+    assert np.all(np.diff(guarded[d <= d_guard]) <= 1e-9 * stiff.max())  # monotone towards the wall
+    last_inside = np.flatnonzero(inside)[-1]  # continuous at d_g: the last sample is within one step's slope
+    assert guarded[last_inside] <= (stiff[last_inside - 1] - stiff[last_inside]) + 1e-12
+    assert guarded[0] > 0.5 * stiff[0]  # at the wall most of the stiffened force remains
+
+
+def test_wall_guard_needs_analytic_walls_and_a_range_below_dx(physics_defaults):
+    from surfsph.sph.solver import Simulation
+
+    for model, ratio, message in (("particles", 0.25, "wall_guard_ratio > 0 needs physics.boundary_model: analytic"),
+                                  ("analytic", 1.5, r"wall_guard_ratio is 1.5; allowed: 0 \(off\)"),
+                                  ("analytic", -0.1, r"wall_guard_ratio is -0.1; allowed")):
+        physics = dict(physics_defaults, boundary_model=model, wall_guard_ratio=ratio)
+        s = SolverSettings.from_config(physics, 2, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+        with pytest.raises(ValueError, match=message):
+            Simulation(s, np.array([[0.1, 0.1]]), np.zeros((1, 2)), np.array([1000.0]), np.array([DX * DX]),
+                       np.zeros((0, 2)), [-1.0, -1.0], [1.0, 1.0])
+
+
 def _tank(physics, dim, walls_model, width=0.3, depth=0.2, offset_x_m=0.0):
     """A still tank of fluid on a dx lattice; ``offset_x_m`` moves the whole scene along x."""
     physics = dict(physics, boundary_model=walls_model)

@@ -202,16 +202,24 @@ def test_hydrostatic_tank_3d(physics, make_tank, record_property):
     _check_hydrostatic(r, TANK_3D["dx"], TANK_3D_ENERGY_J)
 
 
+# Mirror walls for 3D scenes: the images hold still water alone (any Monaghan–Kajtar force on top
+# lifts the 3D column), and the wall force is kept only as a guard within 0.25 dx of the wall (below
+# the rest distance dx/2), at k_MK = 1.0, so that an impact still meets it (docs/validation.md 3e'').
+MIRROR_WALLS_3D = {"boundary_model": "analytic", "wall_images": "mirror", "boundary_force_coefficient_3d": 1.0,
+                   "wall_guard_ratio": 0.25}
+
+
 def test_hydrostatic_tank_3d_with_mirror_walls(physics, make_tank, record_property):
     """The 3D box of :func:`test_hydrostatic_tank_3d` with mirror walls (analytic walls +
-    ``wall_images: mirror``, corners imaged by their double and triple reflections) and no
-    Monaghan–Kajtar force (k_MK = 0: in still water the images alone hold the fluid), at C = 0.2;
-    same criteria.  Measured: bins −0.1 to −0.7 %, surface 0.3 mm below the SWL, lowest particle
-    0.58 dx above the floor, kinetic energy at most 0.07 J.  With k_MK 0.03 / 0.1 the wall force adds
-    to the images and lifts the column by 7.5 / 22 mm (bins up to 5.2 / 21 %); without the corner
-    images the box loses a corner particle through the floor (docs/validation.md 3e'')."""
-    physics.update(boundary_model="analytic", wall_images="mirror", boundary_force_coefficient_3d=0.0,
-                   cfl_factor=0.2)
+    ``wall_images: mirror``, corners imaged by their double and triple reflections) and the
+    Monaghan–Kajtar force only as a guard within 0.25 dx of a wall (:data:`MIRROR_WALLS_3D`), at
+    C = 0.2; same criteria.  No particle comes that close here, so in still water the images alone
+    hold the fluid (the result is bitwise that of k_MK = 0).  Measured: bins −0.1 to −0.7 %, surface
+    0.3 mm below the SWL, lowest particle 0.58 dx above the floor, kinetic energy at most 0.07 J.
+    With a full-range force at k_MK 0.01 / 0.03 / 0.1 the wall adds to the images and lifts the
+    column (bins up to 3.0 / 5.2 / 21 %); without the corner images the box loses a corner particle
+    through the floor (docs/validation.md 3e'')."""
+    physics.update(MIRROR_WALLS_3D, cfl_factor=0.2)
     r = run_hydrostatic(physics, make_tank, **TANK_3D)
     _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
     _check_hydrostatic(r, TANK_3D["dx"], TANK_3D_ENERGY_J)
@@ -287,6 +295,44 @@ def test_dambreak_front_with_mirror_walls_fine(physics, make_dambreak, reference
     suite).  Measured: max |ΔZ| 0.093 (defaults 0.196)."""
     physics.update(MIRROR_WALLS)
     times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, 40)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+def _dambreak_3d(width_a):
+    from surfsph.stability import build_dambreak
+
+    return lambda physics, **kw: build_dambreak(physics, dim=3, width_a=width_a, **kw)
+
+
+def test_dambreak_3d_needs_the_wall_guard(physics, reference_dir):
+    """The dam break as a 3D slice (a/dx = 10, a wide, between free-slip side walls) with mirror walls
+    and no Monaghan–Kajtar force at all: the toe's fastest particles go through the floor
+    (measured t = 0.074 s, 10 particles), as in 2D.  The guard of :data:`MIRROR_WALLS_3D` is what
+    stops them (next test)."""
+    physics.update(MIRROR_WALLS_3D, boundary_force_coefficient_3d=0.0, wall_guard_ratio=0.0)
+    with pytest.raises(SimulationUnstable, match="crossed a wall"):
+        run_dambreak_front(physics, _dambreak_3d(1.0), reference_dir, 10)
+
+
+def test_dambreak_front_3d_with_mirror_walls(physics, reference_dir, record_property):
+    """Martin & Moyce in 3D: the column as a slice a wide between two free-slip side walls (the
+    mirror images make them symmetry planes, so the 2D front and its 0.15 tolerance apply), a/dx = 10
+    (2 000 particles, ≈ 12 s), with :data:`MIRROR_WALLS_3D`.  Nothing crosses a wall; measured max
+    |ΔZ| 0.132 (the front lags by 0.13 at T = 0.25, then leads by up to 0.09), a/dx = 20: 0.132."""
+    physics.update(MIRROR_WALLS_3D)
+    times, z_sim, err, err_raw = run_dambreak_front(physics, _dambreak_3d(1.0), reference_dir, 10)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+@pytest.mark.slow
+def test_dambreak_front_3d_with_mirror_walls_fine(physics, reference_dir, record_property):
+    """As above at a/dx = 20 with the slice a/2 wide (8 000 particles, ≈ 90 s).  Measured max |ΔZ| 0.132."""
+    physics.update(MIRROR_WALLS_3D)
+    times, z_sim, err, err_raw = run_dambreak_front(physics, _dambreak_3d(0.5), reference_dir, 20)
     _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
             max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
     assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))

@@ -121,29 +121,43 @@ def build_tank(physics: dict, *, dx: float = 0.02, width_m: float = 1.0, depth_m
 
 
 def build_dambreak(physics: dict, *, a_m: float = 0.05715, a_over_dx: float = 20, length_a: float = 5.0,
-                   velocity=(0.0, 0.0), overhang: bool = True, **sim_kwargs):
+                   velocity=(0.0, 0.0), overhang: bool = True, dim: int = 2, width_a: float = 1.0,
+                   **sim_kwargs):
     """Martin & Moyce (1952) column a × 2a (n² = 2) against the left wall of a tank length_a·a long.
 
     a = 2.25 in = 0.05715 m as in the experiment; c0 from H_fall = 2a (methods.md §2); K = k_MK g D
     with D = 2a.  ``velocity`` throws the whole column (e.g. at the back wall).  (Same construction
-    as tests/conftest.py ``build_dambreak``.)"""
+    as tests/conftest.py ``build_dambreak``.)  ``dim = 3``: the same column as a slice width_a·a wide
+    between two side walls y = 0 and y = width_a·a (free-slip walls make it the 2D problem, so the
+    same Martin & Moyce front applies; the walls then include the two side planes)."""
     from .sph import geometry
     from .sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
 
+    if dim not in (2, 3):
+        raise ValueError(f"build_dambreak: dim is {dim!r}; allowed: 2 or 3")
     dx = a_m / a_over_dx
     column = 2.0 * a_m
     length = length_a * a_m
     top = 3.0 * a_m
-    s = SolverSettings.from_config(physics, 2, dx, depth_m=column, fall_height_m=column,
+    s = SolverSettings.from_config(physics, dim, dx, depth_m=column, fall_height_m=column,
                                    still_water_level_m=column)
-    fluid = geometry.fill_fluid(dx, (0.0, a_m), column)
-    rho = hydrostatic_density(fluid[:, 1], column, s)
-    bnd = geometry.box_walls_2d(dx / s.boundary_spacing_ratio, length, top,
-                                overhang_m=s.support_radius_m if overhang else 0.0)
-    walls = Walls(planes=np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [length, 0.0, -1.0, 0.0]]))
-    vel = np.tile(np.asarray(velocity, dtype=float), (fluid.shape[0], 1))
+    db = dx / s.boundary_spacing_ratio
+    if dim == 2:
+        fluid = geometry.fill_fluid(dx, (0.0, a_m), column)
+        bnd = geometry.box_walls_2d(db, length, top, overhang_m=s.support_radius_m if overhang else 0.0)
+        walls = Walls(planes=np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [length, 0.0, -1.0, 0.0]]))
+    else:
+        width = width_a * a_m
+        fluid = geometry.fill_fluid(dx, (0.0, a_m), column, y_range=(0.0, width))
+        bnd = geometry.box_walls_3d(db, length, width, top) if s.boundary_model == "particles" else np.zeros((0, 3))
+        walls = Walls(planes=np.array([[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0], [length, 0, 0, -1.0, 0, 0],
+                                       [0, 0, 0, 0, 1.0, 0], [0, width, 0, 0, -1.0, 0]], dtype=np.float64))
+    rho = hydrostatic_density(fluid[:, -1], column, s)
+    vel = np.zeros_like(fluid)
+    vel[:, 0], vel[:, -1] = velocity[0], velocity[-1]
     margin = 4 * dx
-    return Simulation(s, fluid, vel, rho, rho * dx**2, bnd, [-margin, -margin], [length + margin, top + margin],
+    upper = [length + margin, top + margin] if dim == 2 else [length + margin, width + margin, top + margin]
+    return Simulation(s, fluid, vel, rho, rho * dx**dim, bnd, [-margin] * dim, upper,
                       walls=walls, **sim_kwargs)
 
 

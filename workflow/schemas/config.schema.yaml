@@ -390,6 +390,18 @@ properties:
         default: 0.05
         exclusiveMinimum: 0.0
         maximum: 1.0
+      wall_guard_ratio:
+        description: >-
+          Analytic walls only: 0 = the Monaghan-Kajtar force acts over the whole kernel support
+          (the reference); d_g > 0 (in particle spacings, below the rest distance 0.5) = it acts only
+          closer to the wall than d_g, as G(d) - G(d_g), so that still water feels no wall force
+          and a particle driven at the wall still meets the stiffened profile: a guard against
+          penetration for walls whose pressure comes from wall_images mirror (3D; docs/validation.md
+          section 3e'') (dimensionless) [assumed].
+        type: number
+        default: 0.0
+        minimum: 0.0
+        maximum: 0.99
       shepard_interval_steps:
         description: Shepard density filter every this many steps; 0 switches it off [seed] 20.
         type: integer

@@ -306,7 +306,8 @@ def pack_state(positions, velocities, densities, masses, stress_over_rho2, refer
 
 
 def wall_force_profile(dim: int, smoothing_length_m: float, boundary_spacing_m: float,
-                       stiffening_distance_m: float, min_distance_m: float, n_samples: int = 4096):
+                       stiffening_distance_m: float, min_distance_m: float, n_samples: int = 4096,
+                       guard_distance_m: float = 0.0):
     """Pre-integrated Monaghan–Kajtar wall: G(d) = Σ_k (d/r_k²) Φ(r_k/h) per unit K/β, averaged along the wall.
 
     A plane lattice of boundary particles at spacing d_b replaced by its mean along the wall (the
@@ -320,7 +321,11 @@ def wall_force_profile(dim: int, smoothing_length_m: float, boundary_spacing_m: 
     at the rest distance dx/2, so the particle form can hold little more than the load it is balanced
     for.  Below ``stiffening_distance_m`` (d_s > 0) the profile is continued as G(d_s) d_s/max(d, d_min),
     growing like the field of the particle right under a fluid particle; d_s = 0 keeps the plain average.
-    Returns (table of G at d = i·Δ for i = 0..n_samples, Δ) in 1/m.
+    With a guard range d_g > 0 the force acts only closer to the wall than d_g and starts from zero
+    there: G_g(d) = G(d) − G(d_g) for d < d_g, 0 beyond (continuous, still growing towards the wall).
+    It is meant for walls whose pressure comes from elsewhere (mirror images): with d_g below the
+    rest distance dx/2 still water feels no wall force, and a particle driven at the wall still
+    meets the stiffened profile.  Returns (table of G at d = i·Δ for i = 0..n_samples, Δ) in 1/m.
     """
     h = smoothing_length_m
     db = boundary_spacing_m
@@ -352,6 +357,9 @@ def wall_force_profile(dim: int, smoothing_length_m: float, boundary_spacing_m: 
         g_s = float(np.interp(stiffening_distance_m, d, g))
         near = d < stiffening_distance_m
         g[near] = np.maximum(g[near], g_s * stiffening_distance_m / np.maximum(d[near], min_distance_m))
+    if guard_distance_m > 0.0:
+        g_g = float(np.interp(guard_distance_m, d, g))
+        g = np.where(d < guard_distance_m, g - g_g, 0.0)
     return np.ascontiguousarray(g), float(step)
 
 

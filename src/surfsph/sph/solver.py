@@ -86,6 +86,7 @@ class SolverSettings:
     boundary_model: str = "particles"
     wall_stiffening_ratio: float = 0.3333
     wall_min_distance_ratio: float = 0.05
+    wall_guard_ratio: float = 0.0
     sps_coupling: str = "prepass"
     pair_symmetry: bool = True
     record_precision: str = "float64"
@@ -130,6 +131,7 @@ class SolverSettings:
             boundary_model=physics.get("boundary_model", "particles"),
             wall_stiffening_ratio=physics.get("wall_stiffening_ratio", 0.3333),
             wall_min_distance_ratio=physics.get("wall_min_distance_ratio", 0.05),
+            wall_guard_ratio=float(physics.get("wall_guard_ratio", 0.0)),
             sps_coupling=physics.get("sps", {}).get("coupling", "prepass"),
             pair_symmetry=bool(physics.get("pair_symmetry", True)),
             record_precision=str(physics.get("record_precision", "float64")),
@@ -225,7 +227,8 @@ class Simulation:
             moving_boundary_positions = None
             self.wall_table, self.wall_step = forces.wall_force_profile(
                 d, s.smoothing_length_m, s.particle_spacing_m / s.boundary_spacing_ratio,
-                s.wall_stiffening_ratio * s.particle_spacing_m, s.wall_min_distance_ratio * s.particle_spacing_m)
+                s.wall_stiffening_ratio * s.particle_spacing_m, s.wall_min_distance_ratio * s.particle_spacing_m,
+                guard_distance_m=s.wall_guard_ratio * s.particle_spacing_m)
             self.wall_potential_table = forces.wall_potential_profile(self.wall_table, self.wall_step)
         else:
             self.wall_table, self.wall_step = np.zeros(1), 1.0
@@ -238,6 +241,12 @@ class Simulation:
         if s.wall_images == "mirror" and not self.analytic_walls:
             raise ValueError("physics.wall_images: mirror needs physics.boundary_model: analytic "
                              f"(got {s.boundary_model!r}): the images are taken across analytic walls")
+        if not 0.0 <= s.wall_guard_ratio <= 0.99:
+            raise ValueError(f"physics.wall_guard_ratio is {s.wall_guard_ratio!r}; allowed: 0 (off) to 0.99 "
+                             "(a distance in particle spacings)")
+        if s.wall_guard_ratio > 0.0 and not self.analytic_walls:
+            raise ValueError("physics.wall_guard_ratio > 0 needs physics.boundary_model: analytic "
+                             f"(got {s.boundary_model!r}): it shapes the pre-integrated wall profile")
         # fixed boundary: sorted once, static cell structure
         fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
         order, self.fixed_cell_start = sort_points(fb, self.grid)
