@@ -43,6 +43,21 @@ cases:
         boundary_model: analytic
         sps: {coupling: lagged}
         integrator: verlet
+  test3_mirror:
+    description: "test3_fast with mirror walls (images across walls, bed and piston; MK force only as a guard within 0.25 dx) (not in run_cases)"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 3
+    variant: mirror
+    variant_of: test3
+    overrides:
+      physics:
+        boundary_model: analytic
+        sps: {coupling: lagged}
+        integrator: verlet
+        wall_images: mirror
+        boundary_force_coefficient_3d: 1.0
+        wall_guard_ratio: 0.25
 
 geometry:
   tank_width_m: 4.0               # [seed] side walls are symmetry lines of a full rip system

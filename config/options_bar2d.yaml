@@ -6,7 +6,7 @@
 # option is not measured here (README, "What the scene models").
 #   snakemake --cores 2 --set-threads simulate=1 --configfile config/options_bar2d.yaml
 run_cases: [bar2d, bar2d_fast, bar2d_fast_verlet, bar2d_c0, bar2d_float32, bar2d_full_lists, bar2d_kgc,
-            bar2d_wall_depth, bar2d_mirror]
+            bar2d_wall_depth, bar2d_mirror, bar2d_mirror_fast, bar2d_mirror_guard]
 
 cases:
   bar2d:
@@ -95,3 +95,25 @@ cases:
     variant_of: bar2d
     overrides:
       physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 0.1}
+  bar2d_mirror_fast:
+    description: "bar2d_mirror with test3_fast's speed options: lagged SPS, Verlet"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: mirror_walls+lagged+verlet
+    variant_of: bar2d
+    overrides:
+      physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 0.1,
+                sps: {coupling: lagged}, integrator: verlet}
+  bar2d_mirror_guard:
+    description: "the 3D mirror set (test3_mirror) on the 2D line: mirror walls, k_MK 1.0 only within 0.25 dx, lagged SPS, Verlet"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: mirror_walls_guard+lagged+verlet
+    variant_of: bar2d
+    overrides:
+      physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 1.0,
+                wall_guard_ratio: 0.25, sps: {coupling: lagged}, integrator: verlet}
