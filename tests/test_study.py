@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 
@@ -134,6 +135,17 @@ def test_speed_accuracy_numbers(tmp_path):
     assert float(fine["wave_height_rel_error"]) == pytest.approx(0.002 / 0.19, rel=1e-6)
     assert fine["comparison_status"] == NOT_AVAILABLE
     assert fig.axes[0].get_xscale() == "log"
+
+
+def test_speed_accuracy_plots_many_cases(tmp_path):
+    """The options overlay has 11 cases: every case gets its own marker and colour (the chart once
+    ran out of markers after 10 and failed with a KeyError)."""
+    base = _runs(tmp_path)
+    runs = [dataclasses.replace(base[k % 2], case=f"case{k:02d}") for k in range(12)]
+    rows, fig = speed_accuracy(runs, tmp_path / "sa.png", tmp_path / "sa.csv")
+    assert len(rows) == 12
+    styles = {(ln.get_marker(), ln.get_color()) for ln in fig.axes[0].lines if ln.get_marker() != "None"}
+    assert len(styles) == 12
 
 
 def test_speed_accuracy_uses_lab_numbers(tmp_path):

@@ -590,7 +590,8 @@ def speed_accuracy(runs: list[Run], out_png: str | Path, out_csv: str | Path):
     fig = Figure(figsize=(4.2 * n, 4.4), layout="constrained")
     axes = fig.subplots(1, n, squeeze=False)[0]
     cases = sorted({row["case"] for row in rows})
-    markers = dict(zip(cases, "osD^v<>ph*"))
+    # (marker, colour) pairs stay distinct for up to 30 cases (15 markers, 10 colours)
+    markers = {c: "osD^v<>ph*XPd8H"[k % 15] for k, c in enumerate(cases)}
     colors = {c: f"C{k % 10}" for k, c in enumerate(cases)}
     for ax, (col, label, factor) in zip(axes, panels):
         for row in rows:
