@@ -93,9 +93,9 @@ MAX_PAIR_WALLS = 6
 
 @njit(cache=True, parallel=True)
 def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index,
-                  block_start, symmetric, plane_frames, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
-                  smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
-                  artificial_viscosity_alpha, acceleration, density_rate, max_mu):
+                  block_start, symmetric, plane_frames, has_bed, particle_walls, smoothing_length, normalisation,
+                  reference_density, image_gravity, laminar_viscosity, artificial_viscosity_alpha, acceleration,
+                  density_rate, max_mu):
     dim = pos.shape[1]
     zi = dim - 1
     h = smoothing_length
@@ -107,7 +107,6 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
     use_av = artificial_viscosity_alpha > 0.0
     hydro = 2.0 * reference_density * image_gravity
     n_planes = plane_frames.shape[0]
-    has_bed = bed_heights.shape[0] > 1
     n_blocks = block_start.size - 1
     n_jb = (n_blocks - colour + 1) // 2
     n_parts = min(n_threads, max(n_jb, 1))
@@ -124,11 +123,12 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                 # is any wall within the support of a?  (an image pair needs d_a + d_b < 2h)
                 near = False
                 for p in range(n_planes):
-                    f = plane_frames[p]
-                    if xa * f[0] + ya * f[1] + za * f[2] - f[3] < support:
+                    if particle_walls[a, p] < support:
                         near = True
                 if has_bed and not near:
-                    zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+                    zb = particle_walls[a, n_planes]
+                    sx = particle_walls[a, n_planes + 1]
+                    sy = particle_walls[a, n_planes + 2]
                     if (za - zb) / math.sqrt(1.0 + sx * sx + sy * sy) < support:
                         near = True
                 if not near:
@@ -149,36 +149,41 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                     xb = pos[b, 0]
                     yb = pos[b, 1] if dim == 3 else 0.0
                     zb_ = pos[b, zi]
-                    ub = vel[b, 0]
-                    vb = vel[b, 1] if dim == 3 else 0.0
-                    wb = vel[b, zi]
-                    rho_b = rho[b]
-                    m_b = mass[b]
-                    pb = p_over_rho2[b]
-                    cb = sound_speed[b]
                     # the walls both a and b face within the support: an image across a set of them
                     # is inside it only if d_a + d_b < 2h for each (|r|² = |r_t|² + Σ (d_a + d_b)²)
                     m = 0
                     for w in range(n_planes + 1):
                         un = 0.0
                         if w < n_planes:
+                            d_a = particle_walls[a, w]
+                            d_b = particle_walls[b, w]
+                            if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
+                                continue
                             nx, ny, nz = plane_frames[w, 0], plane_frames[w, 1], plane_frames[w, 2]
-                            c = plane_frames[w, 3]
                             un = plane_frames[w, 4]
                         else:
                             if not has_bed:
                                 continue
-                            # the facet under the pair's midpoint: the same plane for (a, b) and (b, a)
+                            # the mean of the two particles' bed facets (tangent planes of the height
+                            # field under a and under b), at the pair's midpoint: the same plane for
+                            # (a, b) and (b, a), and the bed itself where the bed is planar
                             xm = 0.5 * (xa + xb)
                             ym = 0.5 * (ya + yb)
-                            zbm, sx, sy = _bed_facet(xm, ym, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+                            sxa = particle_walls[a, n_planes + 1]
+                            sya = particle_walls[a, n_planes + 2]
+                            sxb = particle_walls[b, n_planes + 1]
+                            syb = particle_walls[b, n_planes + 2]
+                            zbm = 0.5 * (particle_walls[a, n_planes] + sxa * (xm - xa) + sya * (ym - ya)
+                                         + particle_walls[b, n_planes] + sxb * (xm - xb) + syb * (ym - yb))
+                            sx = 0.5 * (sxa + sxb)
+                            sy = 0.5 * (sya + syb)
                             inv_len = 1.0 / math.sqrt(1.0 + sx * sx + sy * sy)
                             nx, ny, nz = -sx * inv_len, -sy * inv_len, inv_len
                             c = (xm * nx + ym * ny + zbm * nz)
-                        d_a = xa * nx + ya * ny + za * nz - c
-                        d_b = xb * nx + yb * ny + zb_ * nz - c
-                        if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
-                            continue
+                            d_a = xa * nx + ya * ny + za * nz - c
+                            d_b = xb * nx + yb * ny + zb_ * nz - c
+                            if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
+                                continue
                         wall[m, 0] = nx
                         wall[m, 1] = ny
                         wall[m, 2] = nz
@@ -186,6 +191,15 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                         wall[m, 4] = d_a
                         wall[m, 5] = d_b
                         m += 1
+                    if m == 0:
+                        continue
+                    ub = vel[b, 0]
+                    vb = vel[b, 1] if dim == 3 else 0.0
+                    wb = vel[b, zi]
+                    rho_b = rho[b]
+                    m_b = mass[b]
+                    pb = p_over_rho2[b]
+                    cb = sound_speed[b]
                     for i in range(m):
                         for j in range(m):
                             dot = wall[i, 0] * wall[j, 0] + wall[i, 1] * wall[j, 1] + wall[i, 2] * wall[j, 2]
@@ -257,6 +271,26 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                     max_mu[a] = mu_max
 
 
+@njit(cache=True, parallel=True)
+def _particle_walls(pos, plane_frames, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, out):
+    """Per particle: the signed distance to every plane (n·x − c), then the bed facet under it
+    (z_b, ∂_x z_b, ∂_y z_b) when there is a bed height field."""
+    dim = pos.shape[1]
+    n_planes = plane_frames.shape[0]
+    has_bed = bed_heights.shape[0] > 1
+    for a in prange(pos.shape[0]):
+        xa = pos[a, 0]
+        ya = pos[a, 1] if dim == 3 else 0.0
+        za = pos[a, dim - 1]
+        for p in range(n_planes):
+            out[a, p] = xa * plane_frames[p, 0] + ya * plane_frames[p, 1] + za * plane_frames[p, 2] - plane_frames[p, 3]
+        if has_bed:
+            zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+            out[a, n_planes] = zb
+            out[a, n_planes + 1] = sx
+            out[a, n_planes + 2] = sy
+
+
 def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index, block_start,
                          symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
                          smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
@@ -278,10 +312,14 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
             plane_frames[:, 1] = normals[:, 1]
         plane_frames[:, 3] = np.sum(normals * planes[:, :dim], axis=1)
         plane_frames[:, 4] = plane_normal_speed
-    args = (np.ascontiguousarray(pos), np.ascontiguousarray(vel), rho, mass,
+    pos = np.ascontiguousarray(pos)
+    particle_walls = np.empty((pos.shape[0], planes.shape[0] + 3))
+    _particle_walls(pos, plane_frames, bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing),
+                    particle_walls)
+    args = (pos, np.ascontiguousarray(vel), rho, mass,
             np.ascontiguousarray(p_over_rho2, dtype=np.float64), np.ascontiguousarray(sound_speed, dtype=np.float64),
-            nbr_start, nbr_index, block_start, bool(symmetric), plane_frames,
-            bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing), float(smoothing_length),
-            float(normalisation), float(reference_density), float(image_gravity), float(laminar_viscosity),
-            float(artificial_viscosity_alpha), acceleration, density_rate, max_mu)
+            nbr_start, nbr_index, block_start, bool(symmetric), plane_frames, bool(bed_heights.shape[0] > 1),
+            particle_walls, float(smoothing_length), float(normalisation), float(reference_density),
+            float(image_gravity), float(laminar_viscosity), float(artificial_viscosity_alpha), acceleration,
+            density_rate, max_mu)
     _by_colour(_image_blocks, args)
