@@ -2,7 +2,8 @@
 
 A Monaghan–Kajtar wall balances the kernel's missing support with a force K G(d) calibrated for
 still water: it does not follow the pressure the fluid actually has.  Here every analytic wall
-plane and the bed (a planar facet under each particle or pair) supplies the missing part of the
+plane and the bed (for a pair, the mean of the tangent planes of the height field under its two
+particles, taken at their midpoint) supplies the missing part of the
 SPH sums itself, with the mirror images of the fluid particles near it (Takeda, Miyama & Sekiya
 1994; Cummins & Rudman 1999; Colagrossi & Landrini 2003's ghost particles without a ghost array):
 the image of fluid particle b across a wall with unit normal n (into the fluid) and signed
