@@ -295,13 +295,15 @@ def _particle_walls(pos, plane_frames, bed_heights, bed_origin_x, bed_origin_y, 
 def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index, block_start,
                          symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
                          smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
-                         artificial_viscosity_alpha, acceleration, density_rate, max_mu):
+                         artificial_viscosity_alpha, acceleration, density_rate, max_mu, work=None):
     """Add the wall images' pair terms (module docstring) to ``acceleration``, ``density_rate`` and
     ``max_mu`` (after forces.interactions, whose neighbour list and blocks this pass reuses).
 
     ``planes``: wall planes (point, unit normal into the fluid); ``plane_normal_speed[p]``: U·n of
     plane p (the piston; 0 for fixed walls); the bed height field takes images when it has more
-    than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror)."""
+    than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror).
+    ``work``: an optional (n, n_planes + 3) float64 buffer for the per-particle
+    plane distances and bed facets (allocated here when absent or of another shape)."""
     # each plane once as (n_x, n_y, n_z, c = n·x_0, U·n), n·x = c on the wall (2D: n_y = 0)
     dim = pos.shape[1]
     plane_frames = np.zeros((planes.shape[0], 5))
@@ -314,7 +316,9 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
         plane_frames[:, 3] = np.sum(normals * planes[:, :dim], axis=1)
         plane_frames[:, 4] = plane_normal_speed
     pos = np.ascontiguousarray(pos)
-    particle_walls = np.empty((pos.shape[0], planes.shape[0] + 3))
+    shape = (pos.shape[0], planes.shape[0] + 3)
+    # ``work``: the caller's buffer for the per-particle wall frames, reused when its shape fits
+    particle_walls = work if work is not None and work.shape == shape else np.empty(shape)
     _particle_walls(pos, plane_frames, bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing),
                     particle_walls)
     args = (pos, np.ascontiguousarray(vel), rho, mass,
