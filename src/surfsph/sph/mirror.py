@@ -303,7 +303,8 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
     plane p (the piston; 0 for fixed walls); the bed height field takes images when it has more
     than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror).
     ``work``: an optional (n, n_planes + 3) float64 buffer for the per-particle
-    plane distances and bed facets (allocated here when absent or of another shape)."""
+    plane distances and bed facets (allocated here when absent or of another shape).
+    Returns the buffer used, for the caller to pass back as ``work`` on the next evaluation."""
     # each plane once as (n_x, n_y, n_z, c = n·x_0, U·n), n·x = c on the wall (2D: n_y = 0)
     dim = pos.shape[1]
     plane_frames = np.zeros((planes.shape[0], 5))
@@ -328,3 +329,4 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
             float(image_gravity), float(laminar_viscosity), float(artificial_viscosity_alpha), acceleration,
             density_rate, max_mu)
     _by_colour(_image_blocks, args)
+    return particle_walls

@@ -470,15 +470,13 @@ class Simulation:
             d = s.dim
             for r in w.moving_plane_rows:
                 normal_speed[r] = float(u @ planes[r, d:2 * d])
-        shape = (pos.shape[0], planes.shape[0] + 3)
-        if self._mirror_work is None or self._mirror_work.shape != shape:
-            self._mirror_work = np.empty(shape)  # per-particle wall frames, reused every evaluation
-        mirror.add_image_increments(pos, vel, rho, self.mass, self.record[:, forces.R_P], self.record[:, forces.R_C],
-                                    self.ff_start, self.ff_index, self.ff_blocks, s.pair_symmetry, planes, normal_speed,
-                                    w.bed_heights, w.bed_origin_x, w.bed_origin_y, w.bed_spacing, h,
-                                    kernels.wendland_normalisation(h, s.dim), s.reference_density_kg_m3,
-                                    s.gravity_m_s2, s.laminar_viscosity_m2_s, s.artificial_viscosity_alpha,
-                                    self.acc, self.drho, self.max_mu, work=self._mirror_work)
+        # the per-particle wall frames' buffer, reused every evaluation (reallocated there if the shape changes)
+        self._mirror_work = mirror.add_image_increments(
+            pos, vel, rho, self.mass, self.record[:, forces.R_P], self.record[:, forces.R_C], self.ff_start,
+            self.ff_index, self.ff_blocks, s.pair_symmetry, planes, normal_speed, w.bed_heights, w.bed_origin_x,
+            w.bed_origin_y, w.bed_spacing, h, kernels.wendland_normalisation(h, s.dim), s.reference_density_kg_m3,
+            s.gravity_m_s2, s.laminar_viscosity_m2_s, s.artificial_viscosity_alpha, self.acc, self.drho,
+            self.max_mu, work=self._mirror_work)
 
     def _add_gradient_correction(self, pos, vel, rho, moments_ready: bool = False) -> None:
         """Kernel gradient correction of the pressure and continuity terms (correction.py), added
