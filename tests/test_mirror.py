@@ -7,7 +7,9 @@ of the fluid particles must equal those of the same fluid with explicit ghost pa
 the images' positions and no wall at all.  The comparison is exact up to the order of the sums
 (round-off): the tolerance is 1e-10 of the largest value.  It covers a tilted plane in 3D, a sloping
 bed height field in 2D, a moving plane (the piston), jittered positions, random velocities and densities, laminar viscosity,
-artificial viscosity, and half (pair symmetry) and full neighbour lists.
+artificial viscosity, and half (pair symmetry) and full neighbour lists.  On a curved bed, where every
+pair has its own image plane and no ghost set exists, the increments are compared with the
+definition evaluated pair by pair in NumPy instead.
 """
 
 from __future__ import annotations
@@ -134,6 +136,79 @@ def test_images_across_a_sloping_bed_equal_explicit_ghosts_2d(physics_defaults, 
     ref_acc, ref_drho = _evaluate(s, np.vstack([pos, gpos]), np.vstack([vel, gvel]), np.concatenate([rho, rho]),
                                   np.concatenate([mass, mass]), Walls(planes=np.zeros((0, 4))))
     _compare(acc, drho, ref_acc[:m], ref_drho[:m])
+
+
+def _reference_curved_bed_images(pos, vel, rho, mass, settings, bed_x, bed_z):
+    """The mirror module's definition evaluated pair by pair in NumPy, for a 2D bed z_b(x) linear
+    between the nodes (bed_x, bed_z): for every fluid pair (a, b), b = a included, the image plane is
+    the mean of the tangent lines of the bed under a and under b, taken at the pair's midpoint; b's
+    image x_b' = x_b − 2 d_b n, v_b' = v_b − 2 (v_b·n) n (no gravity: p_b' = p_b) counts when
+    d_a > 0, d_b > 0, d_a + d_b < 2h and |x_a − x_b'| < 2h, with the pair terms
+      dv_a/dt += m_b [−(P_a/ρ_a² + P_b/ρ_b²) ∇_a W + 4ν0 (r·∇_a W) v_ab' / ((ρ_a + ρ_b)(r² + 0.01 h²))],
+      dρ_a/dt += m_b v_ab'·∇_a W,  ∇_a W = −5 α_d (1 − q/2)³ r / h²  (Wendland C2)."""
+    h = settings.smoothing_length_m
+    alpha_d = 7.0 / (4.0 * np.pi * h * h)
+    p = settings.tait_stiffness_pa * ((rho / settings.reference_density_kg_m3) ** settings.tait_exponent - 1.0)
+    p_over_rho2 = p / rho**2
+    seg = np.clip(np.searchsorted(bed_x, pos[:, 0]) - 1, 0, bed_x.size - 2)
+    slope = (bed_z[seg + 1] - bed_z[seg]) / (bed_x[seg + 1] - bed_x[seg])
+    z_bed = bed_z[seg] + slope * (pos[:, 0] - bed_x[seg])
+    acc = np.zeros_like(pos)
+    drho = np.zeros(pos.shape[0])
+    n_pairs = 0
+    for a in range(pos.shape[0]):
+        xm = 0.5 * (pos[a] + pos)
+        zbm = 0.5 * (z_bed[a] + slope[a] * (xm[:, 0] - pos[a, 0]) + z_bed + slope * (xm[:, 0] - pos[:, 0]))
+        s_mean = 0.5 * (slope[a] + slope)
+        normal = np.column_stack([-s_mean, np.ones_like(s_mean)]) / np.sqrt(1.0 + s_mean**2)[:, None]
+        c = xm[:, 0] * normal[:, 0] + zbm * normal[:, 1]
+        d_a = pos[a] @ normal.T - c
+        d_b = np.sum(pos * normal, axis=1) - c
+        img_x = pos - 2.0 * d_b[:, None] * normal
+        img_v = vel - 2.0 * np.sum(vel * normal, axis=1)[:, None] * normal
+        r = pos[a] - img_x
+        r2 = np.sum(r * r, axis=1)
+        take = (d_a > 0.0) & (d_b > 0.0) & (d_a + d_b < 2.0 * h) & (r2 < 4.0 * h * h)
+        n_pairs += int(take.sum())
+        r, r2, v = r[take], r2[take], vel[a] - img_v[take]
+        grad = (-5.0 * alpha_d / h**2 * (1.0 - 0.5 * np.sqrt(r2) / h) ** 3)[:, None] * r
+        visc = 4.0 * settings.laminar_viscosity_m2_s * np.sum(r * grad, axis=1) / (
+            (rho[a] + rho[take]) * (r2 + 0.01 * h * h))
+        m_b = mass[take]
+        acc[a] = np.sum(m_b[:, None] * (-(p_over_rho2[a] + p_over_rho2[take])[:, None] * grad + visc[:, None] * v),
+                        axis=0)
+        drho[a] = np.sum(m_b * np.sum(v * grad, axis=1))
+    return acc, drho, n_pairs
+
+
+@pytest.mark.parametrize("pair_symmetry", [True, False])
+def test_images_across_a_curved_bed_match_their_pairwise_definition_2d(physics_defaults, pair_symmetry):
+    """A rippled bed z_b = 0.03 sin(2π x / 0.12 m) on a 0.01 m grid (facets of 0.5 dx, slopes up to
+    1.57; every pair's image plane is its own, so no explicit ghosts exist): the solver's image
+    increments (its sums with images minus those without) must equal the pairwise definition above to
+    round-off (1e-10 of the largest value).  It checks that the kernel's per-pair rejections drop no
+    image the definition keeps and keep none it drops (with the slope-difference term of the bed
+    rejection left out, this case differs by up to 1.0 m/s², 2 % of the largest increment, 46 m/s²)."""
+    rng = np.random.default_rng(5)
+    s = _settings(physics_defaults, 2, pair_symmetry, 0.0)
+    bed_x = np.arange(-0.5, 0.8, 0.01)
+    bed_z = 0.03 * np.sin(2.0 * np.pi * bed_x / 0.12)
+    ii, jj = np.meshgrid(np.arange(16), np.arange(6), indexing="ij")
+    x = (ii.ravel() + 0.5) * DX + rng.uniform(-0.15, 0.15, ii.size) * DX
+    pos = np.column_stack([x, np.interp(x, bed_x, bed_z) + (jj.ravel() + 0.5) * DX
+                           + rng.uniform(-0.15, 0.15, ii.size) * DX])
+    vel = rng.uniform(-0.1, 0.1, pos.shape)
+    rho = RHO0 * (1.0 + 0.003 * rng.uniform(-1.0, 1.0, pos.shape[0]))
+    mass = np.full(pos.shape[0], RHO0 * DX**2)
+    walls = Walls(planes=np.array([[-5.0, 0.0, 1.0, 0.0]]), bed_heights=bed_z[:, None], bed_origin_x=-0.5,
+                  bed_spacing=0.01)
+    acc, drho = _evaluate(s, pos, vel, rho, mass, walls)
+    s_none = copy.deepcopy(s)
+    s_none.wall_images = "none"
+    acc0, drho0 = _evaluate(s_none, pos, vel, rho, mass, walls)
+    ref_acc, ref_drho, n_pairs = _reference_curved_bed_images(pos, vel, rho, mass, s, bed_x, bed_z)
+    assert n_pairs > pos.shape[0]  # not vacuous: 223 images for 96 particles
+    _compare(acc - acc0, drho - drho0, ref_acc, ref_drho)
 
 
 def _corner_fluid(dim, rng, n_side=7):

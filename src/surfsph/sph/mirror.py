@@ -115,6 +115,7 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
         # the walls of one pair: rows nx, ny, nz, U·n, d_a, d_b; and which pairs of them are orthogonal
         wall = np.empty((MAX_PAIR_WALLS, 6))
         ortho = np.empty((MAX_PAIR_WALLS, MAX_PAIR_WALLS), dtype=np.bool_)
+        cand = np.empty(max(n_planes, 1), dtype=np.int64)
         for jb in range(part, n_jb, n_parts):
             blk = 2 * jb + colour
             for a in range(block_start[blk], block_start[blk + 1]):
@@ -122,10 +123,17 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                 ya = pos[a, 1] if dim == 3 else 0.0
                 za = pos[a, zi]
                 # is any wall within the support of a?  (an image pair needs d_a + d_b < 2h)
+                # and the planes that can take an image of one of a's pairs (0 < d_a < 2h), listed
+                # once here so that the pair loop visits only those
                 near = False
+                n_cand = 0
                 for p in range(n_planes):
-                    if particle_walls[a, p] < support:
+                    d_a = particle_walls[a, p]
+                    if d_a < support:
                         near = True
+                        if d_a > 0.0:
+                            cand[n_cand] = p
+                            n_cand += 1
                 if has_bed and not near:
                     zb = particle_walls[a, n_planes]
                     sx = particle_walls[a, n_planes + 1]
@@ -141,6 +149,13 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                 m_a = mass[a]
                 pa = p_over_rho2[a]
                 ca = sound_speed[a]
+                if has_bed:
+                    # a's bed facet (slopes) and height above it, for the per-pair rejection below
+                    sxa = particle_walls[a, n_planes + 1]
+                    sya = particle_walls[a, n_planes + 2]
+                    height_a = za - particle_walls[a, n_planes]
+                else:
+                    sxa = sya = height_a = 0.0
                 ax = ay = az = 0.0
                 drho = 0.0
                 mu_max = 0.0
@@ -153,12 +168,13 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                     # the walls both a and b face within the support: an image across a set of them
                     # is inside it only if d_a + d_b < 2h for each (|r|² = |r_t|² + Σ (d_a + d_b)²)
                     m = 0
-                    for w in range(n_planes + 1):
+                    for ci in range(n_cand + 1):
                         un = 0.0
-                        if w < n_planes:
+                        if ci < n_cand:
+                            w = cand[ci]
                             d_a = particle_walls[a, w]
                             d_b = particle_walls[b, w]
-                            if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
+                            if d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
                                 continue
                             nx, ny, nz = plane_frames[w, 0], plane_frames[w, 1], plane_frames[w, 2]
                             un = plane_frames[w, 4]
@@ -168,17 +184,23 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                             # the mean of the two particles' bed facets (tangent planes of the height
                             # field under a and under b), at the pair's midpoint: the same plane for
                             # (a, b) and (b, a), and the bed itself where the bed is planar
-                            xm = 0.5 * (xa + xb)
-                            ym = 0.5 * (ya + yb)
-                            sxa = particle_walls[a, n_planes + 1]
-                            sya = particle_walls[a, n_planes + 2]
                             sxb = particle_walls[b, n_planes + 1]
                             syb = particle_walls[b, n_planes + 2]
-                            zbm = 0.5 * (particle_walls[a, n_planes] + sxa * (xm - xa) + sya * (ym - ya)
-                                         + particle_walls[b, n_planes] + sxb * (xm - xb) + syb * (ym - yb))
                             sx = 0.5 * (sxa + sxb)
                             sy = 0.5 * (sya + syb)
-                            inv_len = 1.0 / math.sqrt(1.0 + sx * sx + sy * sy)
+                            len2 = 1.0 + sx * sx + sy * sy
+                            # cheap exact rejection first: with x_m the midpoint, d_a + d_b = N / √len2,
+                            # N = (z_a − z_b,a) + (z_b − z_b,b) − ½ (s_a − s_b)·(x_b − x_a) (horizontal),
+                            # so the image is outside the support unless 0 < N < 2h √len2
+                            n_sum = (height_a + zb_ - particle_walls[b, n_planes]
+                                     - 0.5 * ((sxa - sxb) * (xb - xa) + (sya - syb) * (yb - ya)))
+                            if n_sum <= 0.0 or n_sum * n_sum >= support2 * len2:
+                                continue
+                            xm = 0.5 * (xa + xb)
+                            ym = 0.5 * (ya + yb)
+                            zbm = 0.5 * (particle_walls[a, n_planes] + sxa * (xm - xa) + sya * (ym - ya)
+                                         + particle_walls[b, n_planes] + sxb * (xm - xb) + syb * (ym - yb))
+                            inv_len = 1.0 / math.sqrt(len2)
                             nx, ny, nz = -sx * inv_len, -sy * inv_len, inv_len
                             c = (xm * nx + ym * ny + zbm * nz)
                             d_a = xa * nx + ya * ny + za * nz - c
@@ -201,10 +223,11 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                     m_b = mass[b]
                     pb = p_over_rho2[b]
                     cb = sound_speed[b]
-                    for i in range(m):
-                        for j in range(m):
-                            dot = wall[i, 0] * wall[j, 0] + wall[i, 1] * wall[j, 1] + wall[i, 2] * wall[j, 2]
-                            ortho[i, j] = abs(dot) < ORTHOGONAL_TOLERANCE
+                    if m > 1:  # (one wall: its single image, no set to check)
+                        for i in range(m):
+                            for j in range(m):
+                                dot = wall[i, 0] * wall[j, 0] + wall[i, 1] * wall[j, 1] + wall[i, 2] * wall[j, 2]
+                                ortho[i, j] = abs(dot) < ORTHOGONAL_TOLERANCE
                     # every set of mutually orthogonal walls: the image reflected across each of them
                     for mask in range(1, 1 << m):
                         ok_set = True
@@ -292,6 +315,12 @@ def _particle_walls(pos, plane_frames, bed_heights, bed_origin_x, bed_origin_y, 
             out[a, n_planes + 2] = sy
 
 
+def _as_float64(column):
+    """A float64 view of a packed-record column as it is (strided; the kernel reads it in place,
+    no copy per evaluation), converted only when the record is float32."""
+    return column if column.dtype == np.float64 else column.astype(np.float64)
+
+
 def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index, block_start,
                          symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
                          smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
@@ -323,7 +352,7 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
     _particle_walls(pos, plane_frames, bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing),
                     particle_walls)
     args = (pos, np.ascontiguousarray(vel), rho, mass,
-            np.ascontiguousarray(p_over_rho2, dtype=np.float64), np.ascontiguousarray(sound_speed, dtype=np.float64),
+            _as_float64(p_over_rho2), _as_float64(sound_speed),
             nbr_start, nbr_index, block_start, bool(symmetric), plane_frames, bool(bed_heights.shape[0] > 1),
             particle_walls, float(smoothing_length), float(normalisation), float(reference_density),
             float(image_gravity), float(laminar_viscosity), float(artificial_viscosity_alpha), acceleration,
