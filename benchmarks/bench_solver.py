@@ -3,7 +3,10 @@
 Cases
   dambreak3d_<N>   3D dam break, column a × a × 2a at dx = 0.01 m, h = 1.3 dx, in a tank 3a long,
                    N ≈ 50k, 200k, 1M fluid particles ("--sizes" to change);
-  test3_dx<dx>     the Drønen test-3 scene of config/config.yaml at particle spacing dx ("--scenes").
+  test3_dx<dx>     the Drønen test-3 scene of config/config.yaml at particle spacing dx ("--scenes");
+  <case>_dx0.04[_h<r>]  the same scene with the physics of a named case of config/config.yaml (its
+                   overrides applied, e.g. test3_mirror; "--scene-cases"), at 0.04 m, optionally with
+                   its kernel width set to h = r dx ("--smoothing-length-ratios").
 Physics variants
   av   artificial viscosity α = 0.01, no SPS (comparable to DualSPHysics' defaults);
   sps  the seed's set-up (laminar + SPS, no AV), SPS as a pre-pass ("prepass") or fused into the
@@ -19,6 +22,7 @@ and each phase on its own:
   forces            pack_state + interactions, split into fluid–fluid and fluid–boundary (the
                     interactions run once with the boundary lists emptied);
   sps               the SPS pre-pass (0 when lagged: it is inside the forces);
+  wall_images       (mirror walls) the image pass on its own, taken out of forces_fluid_boundary;
   integration       predictor + corrector; other = the rest of the measured step (checks, dt, moving
                     boundary, Shepard filter every 20 steps);
   probes            (scenes) one sample of the configured probe layout (sim.sample_now), reported
@@ -102,16 +106,18 @@ def build_dambreak(dim: int, n_target: int, physics: dict):
     return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes))
 
 
-def build_scene(dx: float, physics: dict, probe_dir: str):
-    """The test-3 scene of config/config.yaml at spacing dx, with this physics section, and its
-    configured probe layout attached (samples go to ``probe_dir``; none is flushed while timing)."""
+def build_scene(dx: float, physics: dict | None, probe_dir: str, case_name: str = "test3"):
+    """The test-3 scene of config/config.yaml at spacing dx, with this physics section (None: the
+    named case's own, overrides applied), and its configured probe layout attached (samples go to
+    ``probe_dir``; none is flushed while timing)."""
     from surfsph.config import case_config, load_config
     from surfsph.probes import ProbeSampler, build_layout
     from surfsph.scene import build_scene as scene_builder
 
     cfg = load_config([ROOT / "config" / "config.yaml"])
-    case = case_config(cfg, "test3")
-    case["physics"] = physics
+    case = case_config(cfg, case_name)
+    if physics is not None:
+        case["physics"] = physics
     sample_interval = case["waves"]["period_s"] / case["run"]["probe_samples_per_period"]
     scene = scene_builder(case, dx, sample_interval_s=sample_interval)
     sim = scene.simulation
@@ -130,15 +136,34 @@ def _timed(fn, reps):
     return (time.perf_counter() - t0) / reps
 
 
+def _case_physics(case_name: str) -> dict:
+    """The physics section of a named case of config/config.yaml, its overrides applied."""
+    from surfsph.config import case_config, load_config
+
+    return copy.deepcopy(case_config(load_config([ROOT / "config" / "config.yaml"]), case_name)["physics"])
+
+
 def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int,
-           pair_symmetry: bool = True, record_precision: str = "float64") -> list[dict]:
+           pair_symmetry: bool = True, record_precision: str = "float64",
+           smoothing_length_ratio: float | None = None) -> list[dict]:
+    """One job.  ``case``: "dambreak3d", "test3" or "scene:<case name>" (that case's physics; then
+    ``variant``, ``walls`` and ``coupling`` are ignored and reported from the case)."""
     import numba
 
     from surfsph.sph import integrate
 
-    physics = _physics(variant, walls, coupling)
+    scene_case = case[len("scene:"):] if case.startswith("scene:") else None
+    if scene_case:
+        physics = _case_physics(scene_case)
+        variant = "case"
+        walls = str(physics.get("boundary_model", "particles"))
+        coupling = str(physics.get("sps", {}).get("coupling", "prepass"))
+    else:
+        physics = _physics(variant, walls, coupling)
     physics["pair_symmetry"] = pair_symmetry
     physics["record_precision"] = record_precision
+    if smoothing_length_ratio is not None:
+        physics["smoothing_length_ratio"] = smoothing_length_ratio
     numba.set_num_threads(1)
     tiny = build_dambreak(3, 300, physics)  # load every compiled kernel first: RSS baseline excludes code
     for _ in range(2):
@@ -153,8 +178,11 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         label = f"dambreak3d_{int(size)}"
     else:
         import tempfile
-        sim, n_nodes = build_scene(float(size), physics, tempfile.mkdtemp(prefix="bench_probes_"))
-        label = f"test3_dx{size:g}"
+        sim, n_nodes = build_scene(float(size), physics, tempfile.mkdtemp(prefix="bench_probes_"),
+                                   scene_case or "test3")
+        label = f"{scene_case or 'test3'}_dx{size:g}"
+        if smoothing_length_ratio is not None:
+            label += f"_h{smoothing_length_ratio:g}"
     t_build = time.perf_counter() - t_build
     n = sim.n_fluid
     s = sim.settings
@@ -192,11 +220,14 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         t_sps = _timed(lambda: sim._sps_prepass(sim.pos, sim.vel, sim.rho), reps) if (s.sps_enabled and not lagged) else 0.0
         t_forces = _timed(forces_pass, reps)
         t_ff = _timed(lambda: forces_pass(False), reps)
+        mirror = s.wall_images == "mirror"
+        t_img = _timed(lambda: sim._add_wall_images(sim.pos, sim.vel, sim.rho), reps) if mirror else 0.0
         t_int = _timed(integration, reps)
         evaluations = 2 if s.integrator == "predictor_corrector" else 1
         phases = {"neighbour_build": t_rebuild / s.neighbour_rebuild_interval_steps,
                   "forces_fluid_fluid": evaluations * t_ff,
-                  "forces_fluid_boundary": evaluations * max(t_forces - t_ff, 0.0),
+                  "forces_fluid_boundary": evaluations * max(t_forces - t_ff - t_img, 0.0),
+                  "wall_images": evaluations * t_img,
                   "sps": evaluations * t_sps, "integration": t_int}
         phases["other"] = max(per_step - sum(phases.values()), 0.0)
         probe = {}
@@ -214,6 +245,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
             "n_boundary": int(sim.fixed_pos.shape[0] + sim.moving_pos.shape[0]),
             "threads": threads, "dtype": s.record_precision, "integrator": s.integrator, "physics": variant,
             "walls": walls, "sps_coupling": coupling if s.sps_enabled else None,
+            "wall_images": s.wall_images, "smoothing_length_ratio": s.smoothing_length_m / s.particle_spacing_m,
             "pair_symmetry": bool(s.pair_symmetry),
             "particle_steps_per_s": n / per_step,
             "force_evaluations_per_s": n * evaluations / per_step,
@@ -254,13 +286,30 @@ def main():
     ap.add_argument("--record-precision", nargs="*", choices=["float64", "float32"], default=["float64"],
                     help="storage precision of the packed particle record the pair pass gathers "
                          "(physics.record_precision; float32 = cell-relative positions); both: same jobs twice")
-    ap.add_argument("--worker", nargs=8, help=argparse.SUPPRESS)
+    ap.add_argument("--scene-cases", nargs="*", default=[],
+                    help="named cases of config/config.yaml whose own physics the 0.04 m test-3 scene takes "
+                         "(e.g. test3_mirror; default none)")
+    ap.add_argument("--smoothing-length-ratios", nargs="*", type=float, default=[],
+                    help="h/dx for the --scene-cases jobs, one job per value (default: the case's own)")
+    ap.add_argument("--worker", nargs=9, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        case, size, variant, walls, coupling, steps, symmetry, precision = args.worker
-        for line in worker(case, float(size), variant, walls, coupling, int(steps), symmetry == "on", precision):
+        case, size, variant, walls, coupling, steps, symmetry, precision, ratio = args.worker
+        for line in worker(case, float(size), variant, walls, coupling, int(steps), symmetry == "on", precision,
+                           None if ratio == "-" else float(ratio)):
             print(json.dumps(line))
         return
+    from surfsph.config import ConfigError, case_config, load_config
+
+    cfg = load_config([ROOT / "config" / "config.yaml"])
+    for name in args.scene_cases:
+        try:
+            case_config(cfg, name)
+        except (ConfigError, KeyError) as exc:
+            ap.error(f"--scene-cases: {exc}")
+    for ratio in args.smoothing_length_ratios:
+        if not 1.0 <= ratio <= 3.0:
+            ap.error(f"--smoothing-length-ratios: {ratio:g} is outside 1 to 3 (h/dx)")
     variants = [("av", "particles", "prepass"), ("av", "analytic", "prepass"),
                 ("sps", "particles", "prepass"), ("sps", "analytic", "lagged")]
     large = {tuple(v.split(":")) for v in args.large_variants}
@@ -269,14 +318,17 @@ def main():
              for w, c in (("particles", "prepass"), ("analytic", "lagged")) if dx >= 0.03 or ("sps", w) in large]
     if args.quick:
         jobs = [("dambreak3d", 20_000, *v) for v in variants]
-    jobs = [(*job, sym, prec) for job in jobs for sym in args.pair_symmetry for prec in args.record_precision]
+    jobs = [(*job, "-") for job in jobs]
+    jobs += [(f"scene:{name}", 0.04, "case", "case", "case", ratio) for name in args.scene_cases
+             for ratio in ([f"{r:g}" for r in args.smoothing_length_ratios] or ["-"])]
+    jobs = [(*job[:5], sym, prec, job[5]) for job in jobs for sym in args.pair_symmetry for prec in args.record_precision]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
     failed = 0
-    for case, size, variant, walls, coupling, symmetry, precision in jobs:
+    for case, size, variant, walls, coupling, symmetry, precision, ratio in jobs:
         steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
         proc = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
-                               str(steps), symmetry, precision], capture_output=True, text=True, env=env)
+                               str(steps), symmetry, precision, ratio], capture_output=True, text=True, env=env)
         if proc.returncode:
             failed += 1
             print(json.dumps({"case": case, "size": size, "physics": variant, "walls": walls,

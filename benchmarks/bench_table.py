@@ -10,10 +10,11 @@ from __future__ import annotations
 import json
 import sys
 
-PHASES = ("neighbour_build", "forces_fluid_fluid", "forces_fluid_boundary", "sps", "integration", "other")
+PHASES = ("neighbour_build", "forces_fluid_fluid", "forces_fluid_boundary", "wall_images", "sps", "integration",
+          "other")
 HEADER = ("case", "physics", "walls", "SPS", "pair symmetry", "n fluid", "n boundary", "threads",
           "ns / particle-step", "M force-evals/s", "M pairs/s", "2/1 threads", "bytes / fluid particle",
-          "neighbours (fluid + boundary)", "neighbour build", "fluid–fluid", "fluid–boundary", "SPS pass",
+          "neighbours (fluid + boundary)", "neighbour build", "fluid–fluid", "fluid–boundary", "wall images", "SPS pass",
           "integration", "other")
 
 
@@ -26,7 +27,8 @@ def row(d: dict) -> str:
              f"{d['ns_per_particle_step']:.0f}", f"{d['force_evaluations_per_s'] / 1e6:.2f}",
              f"{d['pair_interactions_per_s'] / 1e6:.0f}", f"{speedup:.2f}" if speedup else "",
              f"{d['bytes_per_particle']:.0f}", f"{nb['fluid']:.0f} + {nb['boundary']:.0f}"]
-    cells += [f"{100 * d['phase_share'][p]:.0f} %" for p in PHASES]
+    # (files written before the mirror walls have no wall_images phase: 0)
+    cells += [f"{100 * d['phase_share'].get(p, 0.0):.0f} %" for p in PHASES]
     return "| " + " | ".join(cells) + " |"
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 FILES = ["docs/bench_solver_2026-12-13_round_robin.jsonl", "docs/bench_solver_2026-12-13_dx0.02.jsonl",
-         "docs/bench_solver_2026-12-13_3M.jsonl"]
+         "docs/bench_solver_2026-12-13_3M.jsonl", "docs/bench_solver_2026-12-18_test3_mirror.jsonl"]
 
 
 def test_readme_benchmark_table_is_the_rendered_jsonl():
