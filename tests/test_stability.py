@@ -236,6 +236,37 @@ def test_progressive_wave_measures_recover_a_linear_wave():
     assert math.isnan(stability.first_harmonic_celerity(t, eta, x, omega))
 
 
+def test_first_harmonic_height_ignores_what_the_crest_to_trough_height_adds():
+    """stability.first_harmonic_heights on exact records: a Stokes second-order wave
+    eta = a cos θ + (a²k/4) f(kh) cos 2θ (θ = kx − ωt; its second harmonic orthogonal to the first
+    over whole periods) gives 2a to round-off at every gauge; a splash of s = 0.02 m in one sample
+    (a particle thrown up) raises the max − min height at that gauge by s (20 % of H = 0.1 m) and
+    2a₁ by at most 4 s / N (N = 40 samples over two periods: 2 mm), the bound of the fit's
+    coefficients 2/N Σ η cos ωt."""
+    a, period, k, depth = 0.05, 1.5, 2.22298, 0.5
+    omega = 2 * math.pi / period
+    t = np.arange(11.5, 14.5 - 1e-9, period / 20)  # 40 samples, two whole periods
+    x = np.arange(1.5, 3.01, 0.25)
+    theta = k * x[None, :] - omega * t[:, None]
+    kh = k * depth
+    a2 = a * a * k / 4.0 * math.cosh(kh) * (2.0 + math.cosh(2 * kh)) / math.sinh(kh) ** 3
+    eta = a * np.cos(theta) + a2 * np.cos(2 * theta)
+    np.testing.assert_allclose(stability.first_harmonic_heights(t, eta, omega), 2 * a, rtol=1e-9)
+    splash = 0.02
+    crest = int(np.argmax(eta[:, 2]))
+    eta[crest, 2] += splash
+    heights, _ = stability.progressive_wave_measures(t, eta, x, omega, (t[0], t[-1]))
+    h1 = stability.first_harmonic_heights(t, eta, omega)
+    assert abs(heights[2] - (2 * a + splash)) < 0.002 * 2 * a  # max − min: the splash in full
+    assert abs(h1[2] - 2 * a) <= 4 * splash / t.size + 1e-12 and abs(h1[2] - 2 * a) > 0.0
+    # a pure first harmonic is fitted exactly from whatever samples are finite; < 4 of them: NaN
+    pure = a * np.cos(theta)
+    pure[5, 4] = np.nan
+    pure[3:, 6] = np.nan  # three finite samples left
+    h_pure = stability.first_harmonic_heights(t, pure, omega)
+    assert abs(h_pure[4] - 2 * a) < 1e-9 and math.isnan(h_pure[6])
+
+
 @pytest.mark.slow
 def test_volume_drift_over_100_wave_periods(physics, single_thread, record_property):
     """Issue 6: Σ m/ρ over 100 wave periods in 2D stays within 0.5 % with the default Shepard filter

@@ -342,6 +342,10 @@ def test_dambreak_front_3d_with_mirror_walls_fine(physics, reference_dir, record
 def _flume_check(r, target_h, height_tol, celerity_tol, record_property):
     mean_h = float(np.mean(r["heights"]))
     c_err = r["celerity"] / r["celerity_linear"] - 1.0
+    # reported, not asserted: the first-harmonic height 2 a₁ (what Biesel's transfer function
+    # predicts; docs/validation.md §3e'') beside the criterion's max − min height
+    mean_h1 = float(np.nanmean(r["first_harmonic_heights"]))
+    _report(record_property, first_harmonic_height_m=mean_h1, first_harmonic_height_rel_error=mean_h1 / target_h - 1.0)
     _report(record_property, mean_wave_height_m=mean_h, height_rel_error=mean_h / target_h - 1.0,
             celerity_m_s=float(r["celerity"]), celerity_rel_error=float(c_err), n_fluid=r["sim"].n_fluid,
             steps=r["sim"].step)
@@ -349,7 +353,7 @@ def _flume_check(r, target_h, height_tol, celerity_tol, record_property):
     assert abs(c_err) <= celerity_tol
 
 
-@pytest.mark.xfail(reason='Open (issue 3): at dx = 0.05 the waves come out +11 % high with the defaults (criterion 5 %; celerity +0.7 %, criterion 2 %); across the wall / SPS / k_MK options H scatters from +1.5 to +22 % and celerity from −8 to +0.7 %: at 2 particles per wave height the furthest-particle gauge is noise (docs/validation.md §8).', strict=False, raises=AssertionError)
+@pytest.mark.xfail(reason='Open (issue 3): at dx = 0.05 the max − min height comes out +32 % with the defaults on 2026-12-18 (criterion 5 %; the first-harmonic height −29 %, celerity −0.9 %, criterion 2 %); the second session measured +11 %, and H from +1.5 to +22 % and celerity from −8 to +0.7 % across the wall / SPS / k_MK options: at 2 particles per wave height the furthest-particle gauge is noise (docs/validation.md §8).', strict=False, raises=AssertionError)
 def test_piston_flume_coarse(physics, record_property):
     """Coarse piston flume, h = 0.5 m, H = 0.1 m, T = 1.5 s (Biesel stroke, 1-period ramp), dx = 0.05
     (10 particles per depth, 2 per wave height), 12 m flat flume with a vertical end wall.

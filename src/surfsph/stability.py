@@ -310,18 +310,38 @@ def first_harmonic_celerity(times_s, eta_m, gauges_x_m, omega_rad_s) -> float:
     unwrapped phases across the gauges.  Returns NaN when a gauge has fewer than 4 finite samples
     or the fitted k is not positive.  (Serves both the Biesel flume measures and the stability
     sweep's flume scene.)"""
+    coef = _first_harmonic_fit(times_s, eta_m, omega_rad_s)
+    if not np.isfinite(coef).all():
+        return math.nan
+    phase = np.arctan2(coef[:, 0], coef[:, 1])
+    k_fit = -np.polyfit(np.asarray(gauges_x_m, dtype=float), np.unwrap(phase), 1)[0]
+    return float(omega_rad_s / k_fit) if k_fit > 0 else math.nan
+
+
+def _first_harmonic_fit(times_s, eta_m, omega_rad_s) -> np.ndarray:
+    """Per gauge j, (a_j, b_j) of the least-squares fit η ≈ η0 + a cos ωt + b sin ωt over the finite
+    samples; NaN for a gauge with fewer than 4 of them."""
     t = np.asarray(times_s, dtype=float)
     eta = np.asarray(eta_m, dtype=float)
-    phase = []
+    coef = np.full((eta.shape[1], 2), np.nan)
     for j in range(eta.shape[1]):
         ok = np.isfinite(eta[:, j])
         if ok.sum() < 4:
-            return math.nan
+            continue
         basis = np.column_stack([np.ones(ok.sum()), np.cos(omega_rad_s * t[ok]), np.sin(omega_rad_s * t[ok])])
-        coef, *_ = np.linalg.lstsq(basis, eta[ok, j], rcond=None)
-        phase.append(math.atan2(coef[1], coef[2]))
-    k_fit = -np.polyfit(np.asarray(gauges_x_m, dtype=float), np.unwrap(np.asarray(phase)), 1)[0]
-    return float(omega_rad_s / k_fit) if k_fit > 0 else math.nan
+        coef[j] = np.linalg.lstsq(basis, eta[ok, j], rcond=None)[0][1:]
+    return coef
+
+
+def first_harmonic_heights(times_s, eta_m, omega_rad_s) -> np.ndarray:
+    """Height 2 a₁ = 2 (a² + b²)^½ [m] of the first harmonic at each gauge (the fit of
+    :func:`first_harmonic_celerity`; NaN for a gauge with fewer than 4 finite samples).
+
+    Biesel's transfer function (methods.md §9) is a statement about this harmonic: a crest-to-trough
+    height adds whatever else is in the record (a splash of one particle, free harmonics), while a
+    spike s in one of N samples spread over whole periods moves 2 a₁ by at most 4 s / N."""
+    coef = _first_harmonic_fit(times_s, eta_m, omega_rad_s)
+    return 2.0 * np.hypot(coef[:, 0], coef[:, 1])
 
 
 def progressive_wave_measures(times_s, eta_m, gauges_x_m, omega_rad_s, window_s):
@@ -340,17 +360,20 @@ def run_flume(physics: dict, dx: float, gauges_x, t_window, **flume_kw) -> dict:
     """Run :func:`build_flume` to ``t_window[1]`` and measure its waves at ``gauges_x`` [m]
     (:class:`_Gauges`, :func:`progressive_wave_measures`; methods.md §13's Biesel check,
     tests/test_validation.py).  Returns the simulation, the paddle motion, the heights, the
-    celerity and its linear value ω/k."""
+    celerity and its linear value ω/k, and the first-harmonic heights 2 a₁ per gauge."""
     from .sph import runner
 
     sim, motion = build_flume(physics, dx, **flume_kw)
     gauges = _Gauges(gauges_x, dx)
     sim.add_sampler(gauges)
     runner.run(sim, t_window[1], progress_interval_wall_s=1e9)
-    heights, celerity = progressive_wave_measures(gauges.t, np.asarray(gauges.eta) - motion.depth_m, gauges_x,
-                                                  motion.omega, t_window)
+    eta = np.asarray(gauges.eta) - motion.depth_m
+    heights, celerity = progressive_wave_measures(gauges.t, eta, gauges_x, motion.omega, t_window)
+    t = np.asarray(gauges.t)
+    w = (t >= t_window[0] - 1e-9) & (t <= t_window[1] + 1e-9)
     return {"sim": sim, "motion": motion, "heights": heights, "celerity": celerity,
-            "celerity_linear": motion.celerity_m_s}
+            "celerity_linear": motion.celerity_m_s,
+            "first_harmonic_heights": first_harmonic_heights(t[w], eta[w], motion.omega)}
 
 
 def wave_statistics(times, eta, gauges_x, omega, window):
