@@ -106,9 +106,9 @@ def build_dambreak(dim: int, n_target: int, physics: dict):
     return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes))
 
 
-def build_scene(dx: float, physics: dict | None, probe_dir: str, case_name: str = "test3"):
-    """The test-3 scene of config/config.yaml at spacing dx, with this physics section (None: the
-    named case's own, overrides applied), and its configured probe layout attached (samples go to
+def build_scene(dx: float, physics: dict, probe_dir: str, case_name: str = "test3"):
+    """The scene of case ``case_name`` of config/config.yaml (test 3 or a variant of it) at spacing
+    dx, with this physics section, and its configured probe layout attached (samples go to
     ``probe_dir``; none is flushed while timing)."""
     from surfsph.config import case_config, load_config
     from surfsph.probes import ProbeSampler, build_layout
@@ -116,8 +116,7 @@ def build_scene(dx: float, physics: dict | None, probe_dir: str, case_name: str 
 
     cfg = load_config([ROOT / "config" / "config.yaml"])
     case = case_config(cfg, case_name)
-    if physics is not None:
-        case["physics"] = physics
+    case["physics"] = physics
     sample_interval = case["waves"]["period_s"] / case["run"]["probe_samples_per_period"]
     scene = scene_builder(case, dx, sample_interval_s=sample_interval)
     sim = scene.simulation
@@ -299,17 +298,16 @@ def main():
                            None if ratio == "-" else float(ratio)):
             print(json.dumps(line))
         return
-    from surfsph.config import ConfigError, case_config, load_config
+    from surfsph.config import ConfigError, case_config, load_config, validate_config
 
     cfg = load_config([ROOT / "config" / "config.yaml"])
-    for name in args.scene_cases:
-        try:
+    try:  # the names and ratios checked as the config checks them (one line, what is allowed)
+        for name in args.scene_cases:
             case_config(cfg, name)
-        except (ConfigError, KeyError) as exc:
-            ap.error(f"--scene-cases: {exc}")
-    for ratio in args.smoothing_length_ratios:
-        if not 1.0 <= ratio <= 3.0:
-            ap.error(f"--smoothing-length-ratios: {ratio:g} is outside 1 to 3 (h/dx)")
+        for ratio in args.smoothing_length_ratios:
+            validate_config(dict(cfg, physics=dict(cfg["physics"], smoothing_length_ratio=ratio)))
+    except ConfigError as exc:
+        ap.error(f"--scene-cases / --smoothing-length-ratios: {exc}")
     variants = [("av", "particles", "prepass"), ("av", "analytic", "prepass"),
                 ("sps", "particles", "prepass"), ("sps", "analytic", "lagged")]
     large = {tuple(v.split(":")) for v in args.large_variants}
@@ -318,14 +316,14 @@ def main():
              for w, c in (("particles", "prepass"), ("analytic", "lagged")) if dx >= 0.03 or ("sps", w) in large]
     if args.quick:
         jobs = [("dambreak3d", 20_000, *v) for v in variants]
-    jobs = [(*job, "-") for job in jobs]
+    jobs = [(*job, "-") for job in jobs]  # "-": the case's own h/dx
     jobs += [(f"scene:{name}", 0.04, "case", "case", "case", ratio) for name in args.scene_cases
              for ratio in ([f"{r:g}" for r in args.smoothing_length_ratios] or ["-"])]
-    jobs = [(*job[:5], sym, prec, job[5]) for job in jobs for sym in args.pair_symmetry for prec in args.record_precision]
+    jobs = [(*job, sym, prec) for job in jobs for sym in args.pair_symmetry for prec in args.record_precision]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
     failed = 0
-    for case, size, variant, walls, coupling, symmetry, precision, ratio in jobs:
+    for case, size, variant, walls, coupling, ratio, symmetry, precision in jobs:
         steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
         proc = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
                                str(steps), symmetry, precision, ratio], capture_output=True, text=True, env=env)

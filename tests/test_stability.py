@@ -253,11 +253,12 @@ def test_first_harmonic_height_ignores_what_the_crest_to_trough_height_adds():
     eta = a * np.cos(theta) + a2 * np.cos(2 * theta)
     np.testing.assert_allclose(stability.first_harmonic_heights(t, eta, omega), 2 * a, rtol=1e-9)
     splash = 0.02
+    heights0, _ = stability.progressive_wave_measures(t, eta, x, omega, (t[0], t[-1]))
     crest = int(np.argmax(eta[:, 2]))
     eta[crest, 2] += splash
     heights, _ = stability.progressive_wave_measures(t, eta, x, omega, (t[0], t[-1]))
     h1 = stability.first_harmonic_heights(t, eta, omega)
-    assert abs(heights[2] - (2 * a + splash)) < 0.002 * 2 * a  # max − min: the splash in full
+    assert abs(heights[2] - heights0[2] - splash) < 1e-12  # max − min: the splash in full
     assert abs(h1[2] - 2 * a) <= 4 * splash / t.size + 1e-12 and abs(h1[2] - 2 * a) > 0.0
     # a pure first harmonic is fitted exactly from whatever samples are finite; < 4 of them: NaN
     pure = a * np.cos(theta)
