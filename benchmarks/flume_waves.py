@@ -6,7 +6,8 @@ closed by a vertical wall, gauges every 0.5 m from 3h = 1.5 m to 5L = 14 m, wind
 (the end-wall reflection misses it in a 24 m flume).  One JSON object per variant with the
 height at each gauge (max - min of the water level over the window), the mean height against the
 target (criterion 5 %), the celerity from the first-harmonic phase against ω/k (criterion 2 %),
-the steps and the cost.
+the first-harmonic height 2 a1 at each gauge and its mean against the target (reported, not a
+criterion; docs/validation.md §3e''), the steps and the cost.
 
     PYTHONPATH=src python benchmarks/flume_waves.py --variant kgc gradient_correction.mode=kgc
 
@@ -80,6 +81,7 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - wall0
         sim = r["sim"]
         mean_h = float(np.mean(r["heights"]))
+        mean_h1 = float(np.nanmean(r["first_harmonic_heights"]))  # 2 a1, what Biesel's transfer function predicts
         print(json.dumps({
             "variant": spec[0], "overrides": spec[1:], "dx_m": args.dx, "length_m": args.length,
             "second_order": args.second_order, "window_s": list(args.window), "threads": args.threads,
@@ -88,6 +90,9 @@ def main(argv=None) -> int:
             "gauges_x_m": [round(float(x), 3) for x in gauges_x],
             "heights_m": [round(float(h), 4) for h in r["heights"]],
             "mean_height_m": round(mean_h, 5), "height_rel_error": round(mean_h / TARGET_HEIGHT_M - 1.0, 4),
+            "first_harmonic_heights_m": [round(float(h), 4) for h in r["first_harmonic_heights"]],
+            "mean_first_harmonic_height_m": round(mean_h1, 5),
+            "first_harmonic_rel_error": round(mean_h1 / TARGET_HEIGHT_M - 1.0, 4),
             "celerity_m_s": round(float(r["celerity"]), 5),
             "celerity_rel_error": round(float(r["celerity"] / r["celerity_linear"] - 1.0), 4),
         }), flush=True)
