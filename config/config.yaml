@@ -93,6 +93,7 @@ physics:
     smagorinsky_constant: 0.12    # [methods]
     isotropic_constant: 0.0066    # [methods]
     coupling: prepass             # [methods] SPS stress from the current state; "lagged": summed in the previous force pass (issue 7 speed option)
+    refresh_interval_steps: 1     # [methods] every step; N > 1 (with "lagged"): the stress summed every N-th step and held in between (issue 7 speed option)
   artificial_viscosity_alpha: 0.0 # [methods] off by default
   delta_sph_coefficient: 0.0      # [methods] off by default (0.1 when used)
   boundary_spacing_ratio: 3.0     # [seed] beta = dx / d_b

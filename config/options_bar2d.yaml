@@ -6,7 +6,8 @@
 # option is not measured here (README, "What the scene models").
 #   snakemake --cores 2 --set-threads simulate=1 --configfile config/options_bar2d.yaml
 run_cases: [bar2d, bar2d_fast, bar2d_fast_verlet, bar2d_c0, bar2d_float32, bar2d_full_lists, bar2d_kgc,
-            bar2d_wall_depth, bar2d_mirror, bar2d_mirror_fast, bar2d_mirror_guard]
+            bar2d_wall_depth, bar2d_mirror, bar2d_mirror_fast, bar2d_mirror_guard,
+            bar2d_mirror_guard_full_lists, bar2d_mirror_guard_sps5, bar2d_mirror_guard_sps10]
 
 cases:
   bar2d:
@@ -117,3 +118,38 @@ cases:
     overrides:
       physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 1.0,
                 wall_guard_ratio: 0.25, sps: {coupling: lagged}, integrator: verlet}
+  # the SPS stress refreshed every N-th step (issue 7 speed option), against bar2d_mirror_guard; the
+  # full-list run is the round-off floor of that comparison (the same sums in another order)
+  bar2d_mirror_guard_full_lists:
+    description: "bar2d_mirror_guard with full neighbour lists (pair symmetry off): round-off only"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: mirror_guard+full_lists
+    variant_of: bar2d_mirror_guard
+    overrides:
+      physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 1.0,
+                wall_guard_ratio: 0.25, sps: {coupling: lagged}, integrator: verlet, pair_symmetry: false}
+  bar2d_mirror_guard_sps5:
+    description: "bar2d_mirror_guard with the lagged SPS stress refreshed every 5th step"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: mirror_guard+sps_refresh5
+    variant_of: bar2d_mirror_guard
+    overrides:
+      physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 1.0,
+                wall_guard_ratio: 0.25, sps: {coupling: lagged, refresh_interval_steps: 5}, integrator: verlet}
+  bar2d_mirror_guard_sps10:
+    description: "bar2d_mirror_guard with the lagged SPS stress refreshed every 10th step"
+    crest_depth_m: 0.10
+    particle_spacings_m: [0.04]
+    dimensions: 2
+    line_y_m: 1.5
+    variant: mirror_guard+sps_refresh10
+    variant_of: bar2d_mirror_guard
+    overrides:
+      physics: {boundary_model: analytic, wall_images: mirror, boundary_force_coefficient_2d: 1.0,
+                wall_guard_ratio: 0.25, sps: {coupling: lagged, refresh_interval_steps: 10}, integrator: verlet}

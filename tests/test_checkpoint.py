@@ -25,18 +25,23 @@ def _final_state(sim):
                                                                                 "step": sim.step}
 
 
-@pytest.mark.parametrize("integrator,walls,sps,correction,images", [
-    ("predictor_corrector", "particles", "prepass", "none", "none"),
-    ("verlet", "particles", "prepass", "none", "none"),
-    ("predictor_corrector", "analytic", "lagged", "none", "none"),
-    ("predictor_corrector", "particles", "prepass", "kgc", "none"),  # its matrices are per-evaluation temporaries
-    ("predictor_corrector", "analytic", "prepass", "none", "mirror"),  # the images: a pass on the state
+@pytest.mark.parametrize("integrator,walls,sps,correction,images,refresh", [
+    ("predictor_corrector", "particles", "prepass", "none", "none", 1),
+    ("verlet", "particles", "prepass", "none", "none", 1),
+    ("predictor_corrector", "analytic", "lagged", "none", "none", 1),
+    # the stress held between refreshes every 7th step: the restart (at a rebuild, every 10 steps)
+    # lands between two refreshes and must hold the checkpointed τ until the next one
+    ("verlet", "analytic", "lagged", "none", "none", 7),
+    ("predictor_corrector", "particles", "prepass", "kgc", "none", 1),  # its matrices are per-evaluation temporaries
+    ("predictor_corrector", "analytic", "prepass", "none", "mirror", 1),  # the images: a pass on the state
 ])
-def test_restart_is_bitwise_identical(physics, make_dambreak, tmp_path, integrator, walls, sps, correction, images):
+def test_restart_is_bitwise_identical(physics, make_dambreak, tmp_path, integrator, walls, sps, correction, images,
+                                      refresh):
     physics["integrator"] = integrator
     physics["boundary_model"] = walls
     physics["wall_images"] = images
     physics["sps"]["coupling"] = sps  # the lagged stress is part of the checkpointed state
+    physics["sps"]["refresh_interval_steps"] = refresh
     physics["gradient_correction"]["mode"] = correction
     # uninterrupted run (with a checkpoint path too, so that both end with the same final rebuild)
     ref = make_dambreak(physics, a_over_dx=10)

@@ -102,7 +102,7 @@ def test_partial_section_gets_remaining_defaults():
     assert cfg["physics"]["cfl_factor"] == 0.2
     assert cfg["physics"]["tait_exponent"] == 7.0
     assert cfg["physics"]["sps"] == {"enabled": False, "smagorinsky_constant": 0.12, "isotropic_constant": 0.0066,
-                                     "coupling": "prepass"}
+                                     "coupling": "prepass", "refresh_interval_steps": 1}
 
 
 def test_every_schema_leaf_has_description_type_default():
@@ -148,6 +148,9 @@ def mutate(raw, path, value):
     (("run", "duration_s"), float("nan"), ["run.duration_s"]),
     (("run_cases",), ["test1a", "nosuch"], ["run_cases", "nosuch"]),
     (("averaging", "primary_window"), "last99", ["primary_window", "last99"]),
+    (("physics", "sps", "refresh_interval_steps"), 0, ["physics.sps.refresh_interval_steps", "1 to 100"]),
+    # N > 1 holds the lagged stress: refused with the default coupling (prepass), naming both keys
+    (("physics", "sps", "refresh_interval_steps"), 5, ["refresh_interval_steps", "coupling", "prepass"]),
 ])
 def test_bad_values_name_the_key(raw, path, value, names):
     with pytest.raises(ConfigError) as info:
@@ -249,3 +252,23 @@ def test_config_readme_table_is_generated_from_the_schema():
 
     readme = Path(__file__).resolve().parents[1] / "config" / "README.md"
     assert rewrite(readme) == readme.read_text(), "run: python -m surfsph.config_doc config/README.md"
+
+
+def test_a_new_option_at_its_neutral_default_keeps_every_hash():
+    """sps.refresh_interval_steps = 1 (the behaviour from before the key existed) is left out of the
+    stage and checkpoint hashes, so that adding the key reruns nothing and refuses no checkpoint;
+    any other value changes them."""
+    from surfsph.config import stage_hash
+    from surfsph.simulation_run import checkpoint_hash
+
+    case = case_config(load_config([CONFIG]), "test3_mirror")
+    assert case["physics"]["sps"]["refresh_interval_steps"] == 1
+    before = copy.deepcopy(case)
+    del before["physics"]["sps"]["refresh_interval_steps"]  # a config from before the key
+    assert stage_hash(case, "simulate", 0.04) == stage_hash(before, "simulate", 0.04)
+    assert checkpoint_hash(case, 0.04) == checkpoint_hash(before, 0.04)
+    changed = copy.deepcopy(case)
+    changed["physics"]["sps"]["refresh_interval_steps"] = 5
+    assert stage_hash(changed, "simulate", 0.04) != stage_hash(case, "simulate", 0.04)
+    assert checkpoint_hash(changed, 0.04) != checkpoint_hash(case, 0.04)
+    assert case["physics"]["sps"]["refresh_interval_steps"] == 1  # the hash did not edit its input

@@ -180,6 +180,53 @@ def test_lagged_sps_equals_prepass_on_the_same_state(physics, make_dambreak):
     np.testing.assert_allclose(acc_lagged, sim.acc, rtol=1e-10, atol=1e-10)
 
 
+def test_sps_refresh_interval_holds_the_stress_between_refreshes(physics, make_dambreak):
+    """``sps.refresh_interval_steps`` N = 3 (lagged coupling, Verlet: one force pass per step): the
+    pass of a step whose number is a multiple of N writes τ/ρ² and ν_t of the state it evaluated
+    (the pre-pass formula on that state, to round-off); the passes of the N − 1 steps in between
+    leave them bitwise unchanged (compared by particle id: rebuilds reorder the arrays)."""
+    from surfsph.sph import kernels
+
+    physics["sps"]["coupling"] = "lagged"
+    physics["sps"]["refresh_interval_steps"] = 3
+    physics["integrator"] = "verlet"
+    physics["boundary_model"] = "analytic"
+    sim = make_dambreak(physics, a_over_dx=10)
+    sim.vel[:] = np.random.default_rng(3).normal(scale=0.1, size=sim.vel.shape)  # a strain rate everywhere
+    s = sim.settings
+    h = s.smoothing_length_m
+    refreshed = held = 0
+    for _ in range(12):
+        sim.begin_step()
+        step = sim.step
+        pos, vel, rho, ids = sim.pos.copy(), sim.vel.copy(), sim.rho.copy(), sim.ids.copy()
+        tau_before = sim.tau[np.argsort(ids)].copy()
+        expected_tau, expected_nu = np.empty_like(sim.tau), np.empty_like(sim.nu_t)
+        forces.sps_stress(pos, vel, rho, sim.mass, sim.ff_start, sim.ff_index, sim.ff_blocks, s.pair_symmetry, h,
+                          kernels.wendland_normalisation(h, s.dim), s.smagorinsky_constant, s.isotropic_constant,
+                          s.particle_spacing_m, expected_tau, expected_nu)
+        sim.advance(1.0)
+        assert np.array_equal(np.sort(sim.ids), np.sort(ids))
+        if not np.array_equal(sim.ids, ids):
+            continue  # the step rebuilt its lists and evaluated the reordered state: not this check's case
+        after = sim.tau[np.argsort(sim.ids)]
+        if step % 3 == 0:
+            refreshed += 1
+            assert not np.array_equal(after, tau_before)
+            np.testing.assert_allclose(sim.tau, expected_tau, rtol=1e-10, atol=1e-14 * np.abs(expected_tau).max())
+            np.testing.assert_allclose(sim.nu_t, expected_nu, rtol=1e-10, atol=1e-16)
+        else:
+            held += 1
+            assert np.array_equal(after, tau_before)
+    assert refreshed >= 3 and held >= 6 and np.abs(sim.nu_t).max() > 0.0
+
+
+def test_sps_refresh_interval_needs_the_lagged_stress(physics, make_dambreak):
+    physics["sps"]["refresh_interval_steps"] = 4  # with the default coupling, prepass
+    with pytest.raises(ValueError, match="refresh_interval_steps > 1 needs"):
+        make_dambreak(physics, a_over_dx=10)
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("variant", ["sps_prepass", "sps_lagged_delta", "av"])
 def test_pair_symmetry_gives_the_full_list_results(physics, dim, variant):

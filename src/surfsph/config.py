@@ -238,6 +238,11 @@ def _check_case(case_name: str, resolved: dict, schema: dict, validator) -> None
     if resolved.get("line_y_m") is not None and not 0.0 <= resolved["line_y_m"] <= geo["tank_width_m"]:
         raise ConfigError(f"case {case_name}: line_y_m = {resolved['line_y_m']} must lie within "
                           f"0 to tank_width_m = {geo['tank_width_m']}")
+    sps = resolved["physics"]["sps"]
+    if sps["refresh_interval_steps"] > 1 and not (sps["enabled"] and sps["coupling"] == "lagged"):
+        raise ConfigError(f"case {case_name}: physics.sps.refresh_interval_steps = {sps['refresh_interval_steps']} "
+                          f"needs physics.sps.enabled: true and physics.sps.coupling: lagged (got coupling "
+                          f"{sps['coupling']!r}); 1 works with either")
     low, high = resolved["physics"]["gradient_correction"]["support"]
     if not low < high:
         raise ConfigError(f"case {case_name}: physics.gradient_correction.support = [{low}, {high}] must be "
@@ -306,9 +311,29 @@ def format_dx(dx: float) -> str:
     return f"{dx:g}"
 
 
+# Keys added after results and checkpoints existed, with the value that reproduces the behaviour
+# from before they existed.  At that value they are left out of every hash, so that a new option at
+# its neutral default neither reruns a finished study stage nor refuses a checkpoint of a long run.
+HASH_NEUTRAL_DEFAULTS = {("physics", "sps", "refresh_interval_steps"): 1}
+
+
+def _without_neutral_defaults(obj: Any) -> Any:
+    if not isinstance(obj, Mapping) or not any(path[0] in obj for path in HASH_NEUTRAL_DEFAULTS):
+        return obj
+    out = copy.deepcopy(dict(obj))
+    for path, neutral in HASH_NEUTRAL_DEFAULTS.items():
+        node = out
+        for key in path[:-1]:
+            node = node.get(key) if isinstance(node, Mapping) else None
+        if isinstance(node, dict) and path[-1] in node and node[path[-1]] == neutral:
+            del node[path[-1]]
+    return out
+
+
 def config_hash(obj: Any) -> str:
-    """A short stable hash of a JSON-serialisable config fragment."""
-    blob = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str).encode()
+    """A short stable hash of a JSON-serialisable config fragment (keys of
+    :data:`HASH_NEUTRAL_DEFAULTS` at their neutral value left out)."""
+    blob = json.dumps(_without_neutral_defaults(obj), sort_keys=True, separators=(",", ":"), default=str).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 

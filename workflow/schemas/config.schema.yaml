@@ -297,6 +297,16 @@ properties:
             type: string
             enum: [prepass, lagged]
             default: prepass
+          refresh_interval_steps:
+            description: >-
+              With coupling "lagged": the stress is summed in the force pass of every N-th time step
+              only (steps whose number is a multiple of N) and held in between, so N - 1 of every N
+              passes skip the strain-rate sums (issue 7 speed option; 1 = every pass, the lagged
+              scheme itself) [assumed].
+            type: integer
+            default: 1
+            minimum: 1
+            maximum: 100
       artificial_viscosity_alpha:
         description: Monaghan artificial viscosity alpha (dimensionless); 0 switches it off [methods].
         type: number

@@ -88,6 +88,7 @@ class SolverSettings:
     wall_min_distance_ratio: float = 0.05
     wall_guard_ratio: float = 0.0
     sps_coupling: str = "prepass"
+    sps_refresh_interval_steps: int = 1
     pair_symmetry: bool = True
     record_precision: str = "float64"
     gradient_correction: str = "none"
@@ -133,6 +134,7 @@ class SolverSettings:
             wall_min_distance_ratio=physics.get("wall_min_distance_ratio", 0.05),
             wall_guard_ratio=float(physics.get("wall_guard_ratio", 0.0)),
             sps_coupling=physics.get("sps", {}).get("coupling", "prepass"),
+            sps_refresh_interval_steps=int(physics.get("sps", {}).get("refresh_interval_steps", 1)),
             pair_symmetry=bool(physics.get("pair_symmetry", True)),
             record_precision=str(physics.get("record_precision", "float64")),
             gradient_correction=str(kgc.get("mode", "none")),
@@ -242,6 +244,13 @@ class Simulation:
             raise ValueError("physics.wall_images: mirror needs physics.boundary_model: analytic "
                              f"(got {s.boundary_model!r}): the images are taken across analytic walls")
         self._mirror_work = None  # the mirror pass's per-particle wall frames (_add_wall_images)
+        if not 1 <= s.sps_refresh_interval_steps <= 100:
+            raise ValueError(f"physics.sps.refresh_interval_steps is {s.sps_refresh_interval_steps!r}; allowed: "
+                             "1 (every step) to 100")
+        if s.sps_refresh_interval_steps > 1 and not (s.sps_enabled and s.sps_coupling == "lagged"):
+            raise ValueError("physics.sps.refresh_interval_steps > 1 needs physics.sps.enabled: true and "
+                             f"physics.sps.coupling: lagged (got coupling {s.sps_coupling!r}): it holds the "
+                             "lagged stress between refreshes")
         if not 0.0 <= s.wall_guard_ratio <= 0.99:
             raise ValueError(f"physics.wall_guard_ratio is {s.wall_guard_ratio!r}; allowed: 0 (off) to 0.99 "
                              "(a distance in particle spacings)")
@@ -443,7 +452,7 @@ class Simulation:
                             table, self.wall_step, h, kernels.wendland_normalisation(h, s.dim),
                             s.reference_density_kg_m3, s.reference_sound_speed_m_s, s.tait_exponent,
                             s.tait_stiffness_pa, s.laminar_viscosity_m2_s, s.sps_enabled,
-                            s.sps_coupling == "lagged", s.smagorinsky_constant, s.isotropic_constant,
+                            self._sums_sps_stress(), s.smagorinsky_constant, s.isotropic_constant,
                             s.particle_spacing_m, s.artificial_viscosity_alpha, s.delta_sph_coefficient,
                             s.gravity_m_s2, s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
                             s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t,
@@ -453,6 +462,18 @@ class Simulation:
             self._add_wall_images(pos, vel, rho)
         if s.gradient_correction == "kgc":
             self._add_gradient_correction(pos, vel, rho, moments_ready)
+
+    def _sums_sps_stress(self) -> bool:
+        """Whether this force pass sums the lagged SPS stress for the next ones.
+
+        Every pass with ``sps.coupling: lagged`` and ``refresh_interval_steps`` N = 1; with N > 1
+        only the passes of steps whose number is a multiple of N (both evaluations of such a
+        predictor-corrector step), τ/ρ² and ν_t being held for the N − 1 steps in between.  The
+        step number is part of a checkpoint, so a restart refreshes on the same steps."""
+        s = self.settings
+        if s.sps_coupling != "lagged":
+            return False
+        return s.sps_refresh_interval_steps <= 1 or self.step % s.sps_refresh_interval_steps == 0
 
     def _add_wall_images(self, pos, vel, rho) -> None:
         """Mirror images across the analytic wall planes (moving ones at their velocity) and the bed
