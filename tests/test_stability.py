@@ -171,6 +171,29 @@ def test_still_tank_stays_still_with_mirror_walls(physics):
     _assert_kinetic_energy_does_not_grow("mirror walls", *_still_tank_kinetic_energy(physics))
 
 
+@pytest.mark.usefixtures("single_thread")
+@pytest.mark.parametrize("walls", [
+    pytest.param("full_range", marks=pytest.mark.xfail(
+        reason="Open (issue 3): at h = 1.5 dx the full-range k_MK 0.1 wall of the 2D mirror set (K from the fluid "
+               "particle's depth, not a potential force: tests/test_wall_work.py) feeds the tank: 0.08 -> 0.24 J "
+               "over 6 s at C = 0.2 (0.25 -> 1.41 J at C = 0.1); with the force's depth from the wall or uniform, "
+               "or only as the guard, it stays still (docs/validation.md 3e'').", strict=True, raises=AssertionError)),
+    "guard",
+])
+def test_still_tank_stays_still_with_wide_mirror_walls(physics, walls):
+    """The still tank of :func:`test_still_tank_stays_still` (C = 0.2) with mirror walls and the kernel
+    at h = 1.5 dx, the Monaghan–Kajtar force either over its whole support at k_MK 0.1 (the 2D mirror
+    set) or only within 0.25 dx of a wall at k_MK 1.0 (the guard of the 3D set, which no particle of
+    still water comes close enough to feel).  Measured with the guard: 0.001 J in the first quarter
+    and in the last."""
+    physics.update(cfl_factor=0.2, boundary_model="analytic", wall_images="mirror", smoothing_length_ratio=1.5)
+    if walls == "guard":
+        physics.update(boundary_force_coefficient_2d=1.0, wall_guard_ratio=0.25)
+    else:
+        physics.update(boundary_force_coefficient_2d=0.1)
+    _assert_kinetic_energy_does_not_grow(f"mirror walls, h 1.5 dx, {walls}", *_still_tank_kinetic_energy(physics))
+
+
 def test_run_one_classifies_a_failing_point(cfg):
     """The sweep's own path: a failing point becomes an `unstable` row naming the detector and time."""
     import numba

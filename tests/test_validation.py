@@ -225,6 +225,35 @@ def test_hydrostatic_tank_3d_with_mirror_walls(physics, make_tank, record_proper
     _check_hydrostatic(r, TANK_3D["dx"], TANK_3D_ENERGY_J)
 
 
+# The guarded mirror walls of MIRROR_WALLS_3D in 2D as well, with the kernel widened to h = 1.5 dx
+# (fourteenth session, docs/validation.md 3e''): the one wall-and-kernel set measured to pass the
+# 2D tank, the 2D dam break at a/dx 20 and 40, the still tank and the 3D tank and dam break alike.
+WIDE_GUARDED_MIRROR = dict(MIRROR_WALLS_3D, boundary_force_coefficient_2d=1.0, smoothing_length_ratio=1.5)
+
+
+def test_hydrostatic_tank_with_wide_guarded_mirror_walls(physics, make_tank, record_property):
+    """The 2D tank and criteria of :func:`test_hydrostatic_tank` (C = 0.2, as the other mirror-wall
+    tanks) with :data:`WIDE_GUARDED_MIRROR`.  Measured: max bin error 0.30 %, lowest particle
+    0.51 dx above the floor, surface 0.3 mm above the SWL, kinetic energy at most 0.04 J.  At h =
+    1.3 dx the same walls leave a column's lowest particle 1.4 dx above the floor (the gap criterion
+    fails, docs/validation.md 3e'')."""
+    physics.update(WIDE_GUARDED_MIRROR, cfl_factor=0.2)
+    dx = 0.02
+    r = run_hydrostatic(physics, make_tank, dx=dx)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    _check_hydrostatic(r, dx, TANK_2D_ENERGY_J)
+
+
+def test_hydrostatic_tank_3d_with_wide_guarded_mirror_walls(physics, make_tank, record_property):
+    """The 3D box of :func:`test_hydrostatic_tank_3d_with_mirror_walls` with the kernel at h = 1.5 dx
+    (:data:`WIDE_GUARDED_MIRROR`), C = 0.2, same criteria.  Measured: max bin error 1.49 % (h = 1.3
+    dx: 0.70 %), lowest particle 0.48 dx above the floor, surface 0.5 mm above the SWL."""
+    physics.update(WIDE_GUARDED_MIRROR, cfl_factor=0.2)
+    r = run_hydrostatic(physics, make_tank, **TANK_3D)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    _check_hydrostatic(r, TANK_3D["dx"], TANK_3D_ENERGY_J)
+
+
 # --------------------------------------------------------------------------- (b) dam break
 def _martin_moyce(reference_dir):
     with open(reference_dir / "dambreak_martin_moyce.csv") as fh:
@@ -314,6 +343,31 @@ def test_dambreak_3d_needs_the_wall_guard(physics, reference_dir):
     physics.update(MIRROR_WALLS_3D, boundary_force_coefficient_3d=0.0, wall_guard_ratio=0.0)
     with pytest.raises(SimulationUnstable, match="crossed a wall"):
         run_dambreak_front(physics, _dambreak_3d(1.0), reference_dir, 10)
+
+
+@pytest.mark.parametrize("a_over_dx,measured", [(20, 0.113), (40, 0.141)])
+def test_dambreak_front_with_wide_guarded_mirror_walls(physics, make_dambreak, reference_dir, record_property,
+                                                        a_over_dx, measured):
+    """The 2D dam break of :func:`test_dambreak_front_martin_moyce` (same front, time shift and
+    tolerance 0.15) with :data:`WIDE_GUARDED_MIRROR`.  Measured max |ΔZ|: 0.113 at a/dx 20, 0.141
+    at a/dx 40 (the free-slip front leads Martin & Moyce after T ≈ 1 by a little more at the finer
+    resolution; at h = 1.3 dx the same walls gave 0.140 / 0.157)."""
+    physics.update(WIDE_GUARDED_MIRROR)
+    times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+def test_dambreak_front_3d_with_wide_guarded_mirror_walls(physics, reference_dir, record_property):
+    """The 3D slice of :func:`test_dambreak_front_3d_with_mirror_walls` (a/dx = 10, a wide) with the
+    kernel at h = 1.5 dx (:data:`WIDE_GUARDED_MIRROR`); same tolerance.  Measured max |ΔZ| 0.132
+    (h = 1.3 dx: 0.132; at a/dx 20, h = 1.5 dx, twelfth session: 0.116)."""
+    physics.update(WIDE_GUARDED_MIRROR)
+    times, z_sim, err, err_raw = run_dambreak_front(physics, _dambreak_3d(1.0), reference_dir, 10)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
 
 
 def test_dambreak_front_3d_with_mirror_walls(physics, reference_dir, record_property):
