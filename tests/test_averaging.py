@@ -337,6 +337,31 @@ def test_gauge_wave_height_of_regular_waves(tmp_path):
         np.testing.assert_allclose(ds.gauge_setup.values, 0.003, atol=1e-7)
 
 
+def test_zero_upcrossing_height_stays_within_the_series_range():
+    """Each wave's crest and trough are refined by the parabola through the extreme sample and its
+    neighbours only where that sample is the extreme of the three, which moves it by at most
+    |a − c|/8 ≤ (max − min)/8: so every height, and their mean, is at most 1.25 (max − min) of the
+    series.  A breaking-wave record with a small dip below the mean on a steep rising face (an extra
+    up-crossing whose segment ends on the monotone rise) used to give a vertex far outside the
+    samples: a mean height of 0.305 m for this record, whose range is 0.220 m (seen on the 2D bar
+    line: 0.33 and 2.4 m at gauges whose η spans 0.13 m)."""
+    from surfsph.averaging import zero_upcrossing_height
+
+    t = np.arange(200) / 20.0  # 20 samples per period, 10 periods
+    eta = 0.1 * np.sin(2 * np.pi * t)
+    eta[41] = -0.0005 - eta.mean()  # a dip just below the mean on the rising face of the third wave
+    eta[42] = 0.03
+    eta[43] = 0.06
+    eta[44] = 0.06 + (0.06 + 0.0005) * 0.999  # nearly straight through 41..44: the old vertex blew up
+    span = eta.max() - eta.min()
+    assert zero_upcrossing_height(eta) <= 1.25 * span
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        e = 0.1 * np.sin(2 * np.pi * t + rng.uniform(0, 6)) + rng.normal(scale=0.02, size=t.size)
+        e += np.where(rng.random(t.size) < 0.05, rng.normal(scale=0.05, size=t.size), 0.0)  # splashes
+        assert zero_upcrossing_height(e) <= 1.25 * (e.max() - e.min())
+
+
 def test_lowpass_rms_of_slow_modulation(tmp_path):
     """u = U0 + a cos ωt + b cos(Ωs t), Ωs = ω/5: one-period running means remove the wave and
     attenuate the slow part by the Dirichlet factor G; rms about the mean is then analytic."""

@@ -291,7 +291,15 @@ def interpolate_at_height(values: np.ndarray, heights: np.ndarray, target: float
 
 
 def _refined_extreme(series: np.ndarray, i: int, sign: float, periodic: bool) -> float:
-    """Extreme value near sample i from the parabola through i−1, i, i+1 (sign +1 max, −1 min)."""
+    """Extreme value near sample i from the parabola through i−1, i, i+1 (sign +1 max, −1 min).
+
+    The vertex of the parabola through (−1, a), (0, b), (1, c) is b − (a − c)²/(8(a − 2b + c)) at
+    p = (a − c)/(2(a − 2b + c)).  It is used only where b is the extreme of the three samples
+    (sign·b ≥ sign·a and sign·b ≥ sign·c): then |p| ≤ ½ and the refinement moves b by at most
+    |a − c|/8.  Elsewhere — a sample that is the largest of its wave segment but sits on a
+    monotone stretch of the series, at the segment's end — the vertex lies outside the three
+    samples and its value is unbounded (a nearly straight run gives a near-zero denominator), so
+    the sample itself is returned."""
     n = series.size
     if periodic:
         a, b, c = series[(i - 1) % n], series[i], series[(i + 1) % n]
@@ -299,8 +307,10 @@ def _refined_extreme(series: np.ndarray, i: int, sign: float, periodic: bool) ->
         a, b, c = series[i - 1], series[i], series[i + 1]
     else:
         return float(series[i])
+    if sign * (b - a) < 0.0 or sign * (b - c) < 0.0:  # not the extreme of its neighbours
+        return float(b)
     denom = a - 2.0 * b + c
-    if sign * denom >= 0.0:  # not a proper extremum of the parabola
+    if sign * denom >= 0.0:  # flat: a, b, c equal
         return float(b)
     return float(b - (a - c) ** 2 / (8.0 * denom))
 
