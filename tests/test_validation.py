@@ -442,6 +442,21 @@ def test_piston_flume_biesel_with_gradient_correction(physics, record_property):
     _flume_check(r, 0.1, 0.05, 0.02, record_property)
 
 
+@pytest.mark.slow
+@pytest.mark.xfail(reason="Open (issue 3): with the wide guarded mirror walls the slow Biesel flume's celerity passes "
+                          "(+0.47 %) but its max - min height is +15.1 % (criterion 5 %); the first harmonic 2a1 is "
+                          "0.100-0.106 m at 1.5-3 m and decays to 0.079-0.088 m at 11-14 m (mean -7.7 %), the "
+                          "standard pressure gradient's damping (docs/validation.md 3e'').", strict=False,
+                   raises=AssertionError)
+def test_piston_flume_biesel_with_wide_guarded_mirror_walls(physics, record_property):
+    """The slow Biesel flume above, same set-up and criteria, with :data:`WIDE_GUARDED_MIRROR`.
+    Measured 2026-12-18 (one thread, beside other jobs, 5 904 s, 59 451 steps;
+    benchmarks/flume_waves.py): max - min H +15.1 %, 2a1 -7.7 %, celerity +0.47 %."""
+    physics.update(WIDE_GUARDED_MIRROR)
+    r = run_flume(physics, 0.02, np.arange(1.5, 14.01, 0.5), (11.5, 14.5), flat_length_m=24.0)
+    _flume_check(r, 0.1, 0.05, 0.02, record_property)
+
+
 # --------------------------------------------------------------------------- (c') standing wave
 @pytest.fixture(scope="module")
 def standing_wave_run(physics_defaults):
