@@ -345,9 +345,9 @@ def test_dambreak_3d_needs_the_wall_guard(physics, reference_dir):
         run_dambreak_front(physics, _dambreak_3d(1.0), reference_dir, 10)
 
 
-@pytest.mark.parametrize("a_over_dx,measured", [(20, 0.113), (40, 0.141)])
+@pytest.mark.parametrize("a_over_dx", [20, 40])
 def test_dambreak_front_with_wide_guarded_mirror_walls(physics, make_dambreak, reference_dir, record_property,
-                                                        a_over_dx, measured):
+                                                        a_over_dx):
     """The 2D dam break of :func:`test_dambreak_front_martin_moyce` (same front, time shift and
     tolerance 0.15) with :data:`WIDE_GUARDED_MIRROR`.  Measured max |ΔZ|: 0.113 at a/dx 20, 0.141
     at a/dx 40 (the free-slip front leads Martin & Moyce after T ≈ 1 by a little more at the finer
