@@ -118,6 +118,12 @@ physics:
     support: [0.5, 0.8]           # [assumed] blend-in between these values of the measure (top layer 0.49, bulk 0.974); [0.75, 0.95] fails the slow Biesel flume (H -9.8 %)
     wall_treatment: complement    # [assumed] walls count as fluid continuum in M ("none": fluid neighbours only)
     measure: eigenvalue           # [assumed] smallest eigenvalue of M ("shepard": the Shepard sum; unstable at a wall's contact line)
+  shifting:                       # particle shifting (issue 3 option, off = methods.md; src/surfsph/sph/shifting.py)
+    mode: none                    # [methods] off; "fickian": dr = -A h |v| dt grad C (Lind et al. 2012; Skillen et al. 2013)
+    coefficient: 2.0              # [assumed] A (DualSPHysics' value)
+    free_surface_divergence_2d: 1.5   # [assumed] div r below which a particle counts as free surface, not shifted (DualSPHysics)
+    free_surface_divergence_3d: 2.75  # [assumed] the same in 3D (DualSPHysics)
+    max_shift_ratio: 0.05         # [assumed] cap on |dr| per step, x dx (within the neighbour skin guard)
   limits:
     density_ratio_min: 0.7        # [methods]
     density_ratio_max: 1.3        # [methods]

@@ -458,6 +458,54 @@ properties:
         type: string
         enum: [float64, float32]
         default: float64
+      shifting:
+        description: >-
+          Particle shifting (surfsph.sph.shifting; Lind et al. 2012, J. Comput. Phys. 231, 1499, with
+          the coefficient of Skillen et al. 2013): each step every fluid particle moves by
+          dr = -A h |v| dt grad C down the gradient of the particle concentration, keeping the
+          arrangement regular; free-surface particles are not shifted and the wall-normal part is
+          removed within 2h of walls and bed.  Off by default (methods.md has no shifting).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          mode:
+            description: >-
+              none = no shifting (methods.md); fickian = the shift above (positions only, as
+              DualSPHysics); fickian_corrected = the same, with velocity and density moved to the
+              shifted position to first order (dv = (dr . grad) v, drho = dr . grad rho).
+            type: string
+            enum: [none, fickian, fickian_corrected]
+            default: none
+          coefficient:
+            description: A in dr = -A h |v| dt grad C [assumed 2, DualSPHysics' value].
+            type: number
+            exclusiveMinimum: 0.0
+            maximum: 10.0
+            default: 2.0
+          free_surface_divergence_2d:
+            description: >-
+              2D: a particle whose divergence of position (2 in the bulk, about 1 at the surface;
+              walls counted as fluid beyond them) is below this is a free-surface particle and is
+              not shifted [assumed 1.5, DualSPHysics].
+            type: number
+            minimum: 0.0
+            maximum: 2.0
+            default: 1.5
+          free_surface_divergence_3d:
+            description: The same threshold in 3D (3 in the bulk) [assumed 2.75, DualSPHysics].
+            type: number
+            minimum: 0.0
+            maximum: 3.0
+            default: 2.75
+          max_shift_ratio:
+            description: >-
+              Cap on a particle's shift per step, in particle spacings; at most a quarter of the
+              neighbour skin (checked when the run starts) [assumed 0.05].
+            type: number
+            exclusiveMinimum: 0.0
+            maximum: 0.25
+            default: 0.05
       gradient_correction:
         description: >-
           Kernel gradient correction of the pressure gradient and the continuity equation

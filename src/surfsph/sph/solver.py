@@ -19,7 +19,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import SimulationUnstable
-from . import correction, forces, integrate, kernels, mirror, neighbours
+from . import correction, forces, integrate, kernels, mirror, neighbours, shifting
 from .cells import CellGrid, sort_points
 
 log = logging.getLogger("surfsph.solver")
@@ -96,6 +96,10 @@ class SolverSettings:
     gradient_correction_walls: str = "complement"
     gradient_correction_measure: str = "eigenvalue"
     wall_images: str = "none"
+    shifting_mode: str = "none"
+    shifting_coefficient: float = 2.0
+    shifting_free_surface_divergence: float = 1.5
+    shifting_max_shift_m: float = 0.0
 
     @classmethod
     def from_config(cls, physics: dict, dim: int, particle_spacing_m: float, depth_m: float,
@@ -114,6 +118,7 @@ class SolverSettings:
             c0 = kernels.reference_sound_speed(g, fall_height_m, max_velocity_m_s, physics["sound_speed_factor"])
         lim = physics["limits"]
         kgc = physics.get("gradient_correction") or {}
+        shift = physics.get("shifting") or {}
         return cls(
             dim=dim, particle_spacing_m=particle_spacing_m, smoothing_length_m=h,
             reference_density_kg_m3=physics["reference_density_kg_m3"],
@@ -142,6 +147,11 @@ class SolverSettings:
             gradient_correction_walls=str(kgc.get("wall_treatment", "complement")),
             gradient_correction_measure=str(kgc.get("measure", "eigenvalue")),
             wall_images=str(physics.get("wall_images", "none")),
+            shifting_mode=str(shift.get("mode", "none")),
+            shifting_coefficient=float(shift.get("coefficient", 2.0)),
+            shifting_free_surface_divergence=float(shift.get(f"free_surface_divergence_{dim}d",
+                                                             1.5 if dim == 2 else 2.75)),
+            shifting_max_shift_m=float(shift.get("max_shift_ratio", 0.05)) * particle_spacing_m,
             shepard_interval_steps=int(physics["shepard_interval_steps"]),
             integrator=physics["integrator"], cfl_factor=physics["cfl_factor"],
             neighbour_rebuild_interval_steps=int(physics["neighbour_rebuild_interval_steps"]),
@@ -310,6 +320,22 @@ class Simulation:
         self._support = np.zeros(n_kgc)
         if s.gradient_correction == "kgc":
             self._complement_table, self._complement_step = correction.wall_complement_profile(d, s.smoothing_length_m)
+        if s.shifting_mode not in shifting.SHIFTING_MODES:
+            raise ValueError(f"physics.shifting.mode is {s.shifting_mode!r}; allowed: "
+                             + ", ".join(shifting.SHIFTING_MODES))
+        if s.shifting_mode != "none" and not 0.0 < s.shifting_max_shift_m <= 0.25 * s.neighbour_skin_m:
+            raise ValueError(f"physics.shifting.max_shift_ratio gives {s.shifting_max_shift_m:.3g} m; allowed: "
+                             f"above 0 and at most a quarter of the neighbour skin ({0.25 * s.neighbour_skin_m:.3g} m), "
+                             "so that the skin guard covers a step's shift")
+        n_shift = n if s.shifting_mode != "none" else 0
+        self._shift = np.zeros((n_shift, d))
+        self._shift_divergence = np.zeros(n_shift)
+        n_dv = n if s.shifting_mode == "fickian_corrected" else 0
+        self._shift_dv = np.zeros((n_dv, d))
+        self._shift_drho = np.zeros(n_dv)
+        self._shift_max_m = 0.0
+        if s.shifting_mode != "none" and not hasattr(self, "_complement_table"):
+            self._complement_table, self._complement_step = correction.wall_complement_profile(d, s.smoothing_length_m)
         self._no_planes = np.zeros((0, 2 * d))
         self._no_bed = np.zeros((1, 1))
         self._no_table = np.zeros(1)
@@ -388,6 +414,7 @@ class Simulation:
             return True
         moved = neighbours.max_displacement(self.pos, self.pos_at_rebuild) + self._rebuild_rounding_m
         ahead = dt_next * (integrate.max_speed(self.vel) + dt_next * getattr(self, "_acc_max", 0.0))
+        ahead += self._shift_max_m  # this step's particle shift (0 without shifting)
         if self.moving_base.shape[0]:
             moved_b = float(np.linalg.norm(self.moving_pos[0] - self._moving_at_rebuild))
             moved += moved_b + dt_next * self._moving_speed_bound(dt_next)
@@ -522,6 +549,19 @@ class Simulation:
                                             self.ff_blocks, s.pair_symmetry, h, norm, self._correction,
                                             self.acc, self.drho)
 
+    def _compute_shift(self, dt: float) -> None:
+        """Particle shifts δr of this step (shifting.py) from the state at its start → self._shift."""
+        s = self.settings
+        h = s.smoothing_length_m
+        w = self.walls
+        self._shift_max_m = shifting.shift_displacements(
+            self.pos, self.vel, self.rho, self.mass, self.ff_start, self.ff_index, self.ff_blocks, s.pair_symmetry,
+            h, kernels.wendland_normalisation(h, s.dim), dt, s.shifting_coefficient,
+            s.shifting_free_surface_divergence, s.shifting_max_shift_m, self._current_planes(), w.bed_heights,
+            w.bed_origin_x, w.bed_origin_y, w.bed_spacing, self._complement_table, self._complement_step,
+            self._shift, self._shift_divergence, s.shifting_mode == "fickian_corrected", self._shift_dv,
+            self._shift_drho)
+
     def _cfl_dt(self) -> float:
         s = self.settings
         return forces.time_step(self.acc, self.max_mu, self.rho, self.nu_t,
@@ -586,10 +626,15 @@ class Simulation:
         if self.time_s < 0.0:
             t_target = min(t_target, 0.0)
         dt = min(dt, t_target - self.time_s)
+        shifting_on = s.shifting_mode != "none"
+        if shifting_on:
+            self._compute_shift(dt)
         if self._needs_rebuild(dt):
             # the lists must cover this step: rebuild, then recompute the forces on the new lists
             self.rebuild()
             self.evaluate(self.pos, self.vel, self.rho)
+            if shifting_on:
+                self._compute_shift(dt)
         if s.integrator == "verlet":
             first = self.step % s.verlet_correction_interval_steps == 0
             integrate.verlet_step(self.pos, self.vel, self.rho, self.vel_prev, self.rho_prev, self.acc,
@@ -602,6 +647,11 @@ class Simulation:
             self.evaluate(self._pos_half, self._vel_half, self._rho_half)
             integrate.corrector(self.pos, self.vel, self.rho, self.acc, self.drho, dt)
             self._update_moving(self.time_s + dt)
+        if shifting_on:
+            self.pos += self._shift
+            if s.shifting_mode == "fickian_corrected":
+                self.vel += self._shift_dv
+                self.rho += self._shift_drho
         if self.time_s < 0.0:
             # settling (t < 0, prescribed boundaries at rest): velocities relax as exp(−t/τ) so that
             # the lattice's start-up imbalance near corners and slopes dies out before the waves start
