@@ -191,3 +191,26 @@ def test_restart_with_shifting_is_bitwise_identical(physics, make_dambreak, tmp_
     assert got["step"] == expected["step"]
     for k in ("pos", "vel", "rho", "mass"):
         assert np.array_equal(got[k], expected[k]), k
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_taylor_increments_are_shift_dot_gradient(dim):
+    """fickian_corrected: δv_i = Σ_k ∂v_i/∂x_k δr_k and δρ = ∇ρ·δr, with the 2D (x, z) components
+    taken from rows/columns 0 and 2 of the 3 × 3 sums."""
+    rng = np.random.default_rng(11)
+    n = 50
+    shift = rng.normal(size=(n, dim))
+    grad_v = rng.normal(size=(n, 9))
+    grad_rho = rng.normal(size=(n, 3))
+    if dim == 2:  # what the 2D sums hold: no y row or column
+        g = grad_v.reshape(n, 3, 3)
+        g[:, 1, :] = 0.0
+        g[:, :, 1] = 0.0
+        grad_rho[:, 1] = 0.0
+    dv = np.zeros((n, dim))
+    drho = np.zeros(n)
+    shifting._taylor_increments(shift, grad_v, grad_rho, dv, drho)
+    comps = [0, 1, 2] if dim == 3 else [0, 2]
+    g = grad_v.reshape(n, 3, 3)[:, comps][:, :, comps]
+    assert np.allclose(dv, np.einsum("aik,ak->ai", g, shift), rtol=1e-13, atol=1e-13)
+    assert np.allclose(drho, np.einsum("ak,ak->a", grad_rho[:, comps], shift), rtol=1e-13, atol=1e-13)

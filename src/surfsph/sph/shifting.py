@@ -14,10 +14,7 @@ DualSPHysics); ``fickian_corrected``: velocity and density are also carried to t
 position to first order, δv_a = (δr_a·∇) v_a and δρ_a = δr_a·∇ρ_a with the SPH gradients
 ∇v_a = Σ_b V_b (v_b − v_a) ⊗ ∇_a W_ab, ∇ρ_a = Σ_b V_b (ρ_b − ρ_a) ∇_a W_ab (the ALE-type
 correction of Lind et al. 2012's incompressible scheme).  A fluid at rest (|v| = 0) is not
-shifted at all.  Measured on the standing wave (docs/validation.md §3c'''): neither form reduces
-the numerical damping (with the wide guarded mirror walls both raise it, 3.3 → 5.2 % per period
-at dx 0.02).  Where the kernel support is truncated ∇C is not a
-measure of disorder:
+shifted at all.  Where the kernel support is truncated ∇C is not a measure of disorder:
 
 * free surface: a particle whose divergence of position ∇·r_a = −Σ_b V_b r_ab·∇_a W_ab (= d in the
   bulk, about d/2 at the surface) is below the free-surface threshold is not shifted
@@ -29,6 +26,10 @@ measure of disorder:
   missing support's ∇C is normal to a plane, so what is left is the tangential disorder).
 
 |δr| is capped at ``max_shift_m`` (a bound the neighbour lists' skin guard can rely on).
+
+Measured on the standing wave (docs/validation.md §3c'''): neither form reduces the numerical
+damping (with the wide guarded mirror walls both raise it, 3.3 → 5.2 % per period at dx 0.02),
+so the option stays off.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ SHIFTING_MODES = ("none", "fickian", "fickian_corrected")
 def _gradient_blocks(colour, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index,
                      block_start, symmetric, smoothing_length, normalisation, with_velocity, grad_c, divergence,
                      grad_v, grad_rho):
-    """∇C_a and ∇·r_a (module docstring) over the fluid pairs of the blocks of one colour."""
+    """∇C_a and ∇·r_a (and, with ``with_velocity``, ∇v_a and ∇ρ_a) of the module docstring over
+    the fluid pairs of the blocks of one colour."""
     dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
