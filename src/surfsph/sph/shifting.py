@@ -46,6 +46,18 @@ from .kernels import wendland_gradient_factor
 SHIFTING_MODES = ("none", "fickian", "fickian_corrected")
 
 
+@njit(cache=True, inline="always")
+def _add_gradients(grad_v, grad_rho, i, weight, du, dr, rx, ry, rz):
+    """∇v_i += weight (v_b − v_a) ⊗ r_ab, ∇ρ_i += weight (ρ_b − ρ_a) r_ab (weight = V f, ∇_a W_ab = f r_ab)."""
+    for c in range(3):
+        grad_v[i, 3 * c] += weight * du[c] * rx
+        grad_v[i, 3 * c + 1] += weight * du[c] * ry
+        grad_v[i, 3 * c + 2] += weight * du[c] * rz
+    grad_rho[i, 0] += weight * dr * rx
+    grad_rho[i, 1] += weight * dr * ry
+    grad_rho[i, 2] += weight * dr * rz
+
+
 @njit(cache=True, parallel=True)
 def _gradient_blocks(colour, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index,
                      block_start, symmetric, smoothing_length, normalisation, with_velocity, grad_c, divergence,
@@ -84,21 +96,9 @@ def _gradient_blocks(colour, n_threads, positions, velocities, densities, masses
                         ub, vb, wb = _components(velocities, b, dim)
                         du = (ub - ua, vb - va, wb - wa)
                         dr = densities[b] - rho_a
-                        for i in range(3):
-                            grad_v[a, 3 * i] += vol_b * du[i] * f * rx
-                            grad_v[a, 3 * i + 1] += vol_b * du[i] * f * ry
-                            grad_v[a, 3 * i + 2] += vol_b * du[i] * f * rz
-                        grad_rho[a, 0] += vol_b * dr * f * rx
-                        grad_rho[a, 1] += vol_b * dr * f * ry
-                        grad_rho[a, 2] += vol_b * dr * f * rz
+                        _add_gradients(grad_v, grad_rho, a, vol_b * f, du, dr, rx, ry, rz)
                         if symmetric:
-                            for i in range(3):
-                                grad_v[b, 3 * i] += vol_a * du[i] * f * rx
-                                grad_v[b, 3 * i + 1] += vol_a * du[i] * f * ry
-                                grad_v[b, 3 * i + 2] += vol_a * du[i] * f * rz
-                            grad_rho[b, 0] += vol_a * dr * f * rx
-                            grad_rho[b, 1] += vol_a * dr * f * ry
-                            grad_rho[b, 2] += vol_a * dr * f * rz
+                            _add_gradients(grad_v, grad_rho, b, vol_a * f, du, dr, rx, ry, rz)
                     if symmetric:  # ∇_b W_ba = −f r_ab, r_ba·∇_b W_ba = f r²
                         grad_c[b, 0] -= vol_a * f * rx
                         grad_c[b, 1] -= vol_a * f * ry
