@@ -10,7 +10,9 @@ A variant is a name and physics overrides (dotted keys into config.yaml's physic
     PYTHONPATH=src python benchmarks/wave_damping.py --dx 0.04 0.02 --periods 4 \
         --variant defaults --variant h2 smoothing_length_ratio=2.0 --variant no_sps sps.enabled=false
 
-Without --variant it runs ``defaults``.  Threads: --threads (default 1).  Wall times compare
+Without --variant it runs ``defaults``.  Threads: --threads (default 1).  A variant that goes
+unstable prints its line with the solver's message under ``unstable`` and the others still run
+(exit status 1).  Wall times compare
 within one run only; run nothing else beside it when the cost figures matter.
 """
 
@@ -82,10 +84,22 @@ def main(argv=None) -> int:
         for assignment in spec[1:]:
             _override(physics, assignment)
         plans.append((spec[0], spec[1:], physics))
+    from surfsph.errors import SimulationUnstable
+
+    failed = 0
     for dx in args.dx:
         for name, overrides, physics in plans:
-            r = run_standing_wave(physics, dx, periods=args.periods, amplitude_m=args.amplitude,
-                                  n_wavelengths=args.wavelengths)
+            try:
+                r = run_standing_wave(physics, dx, periods=args.periods, amplitude_m=args.amplitude,
+                                      n_wavelengths=args.wavelengths)
+            except SimulationUnstable as exc:
+                # a variant that goes unstable is a result too: record it and go on with the others
+                failed += 1
+                print(json.dumps({"variant": name, "overrides": overrides, "dx_m": dx,
+                                  "h_over_dx": physics["smoothing_length_ratio"], "amplitude_m": args.amplitude,
+                                  "wavelengths": args.wavelengths, "threads": args.threads,
+                                  "unstable": str(exc)}), flush=True)
+                continue
             print(json.dumps({
                 "variant": name, "overrides": overrides, "dx_m": dx,
                 "h_over_dx": physics["smoothing_length_ratio"], "amplitude_m": args.amplitude,
@@ -96,7 +110,7 @@ def main(argv=None) -> int:
                 "b_max_per_period": [round(v, 4) for v in r["b_max_per_period"]],
                 "loss_per_period": round(loss_per_period(r["b_max_per_period"]), 4),
             }), flush=True)
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
