@@ -118,6 +118,7 @@ physics:
     support: [0.5, 0.8]           # [assumed] blend-in between these values of the measure (top layer 0.49, bulk 0.974); [0.75, 0.95] fails the slow Biesel flume (H -9.8 %)
     wall_treatment: complement    # [assumed] walls count as fluid continuum in M ("none": fluid neighbours only)
     measure: eigenvalue           # [assumed] smallest eigenvalue of M ("shepard": the Shepard sum; unstable at a wall's contact line)
+    wall_clearance_ratio: 0.0     # [assumed] 0 = corrected up to the walls; r > 0: standard gradient within r x 2h of any wall or the bed
   shifting:                       # particle shifting (issue 3 option, off = methods.md; src/surfsph/sph/shifting.py)
     mode: none                    # [methods] off; "fickian": dr = -A h |v| dt grad C (Lind et al. 2012; Skillen et al. 2013)
     coefficient: 2.0              # [assumed] A (DualSPHysics' value)

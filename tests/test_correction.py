@@ -139,6 +139,26 @@ def test_wall_complement_restores_the_support_next_to_walls(physics_defaults):
     assert np.abs(corr[side][:, 0]).max() < 0.1  # L̃ − I (xx) next to the wall, 0.23 without the complement
 
 
+def test_wall_clearance_leaves_the_wall_layers_standard(physics_defaults):
+    """wall_clearance_ratio r: every particle within r · 2h of a side wall or the floor gets L̃ = I
+    (exactly 0 in L̃ − I), every other particle keeps the matrix it had without the clearance."""
+    sim = _kgc_tank(physics_defaults, jitter=0.1)
+    s = sim.settings
+    h = s.smoothing_length_m
+    plain, _ = _matrices(sim)
+    w = sim.walls
+    clearance = 0.5 * 2.0 * h
+    cleared = plain.copy()
+    correction._clear_near_walls(sim.pos, sim._current_planes(), w.bed_heights, w.bed_origin_x, w.bed_origin_y,
+                                 w.bed_spacing, clearance, cleared)
+    x, z = sim.pos[:, 0], sim.pos[:, 1]
+    near = (x < clearance) | (x > 1.0 - clearance) | (z < clearance)
+    assert near.sum() > 20 and (~near).sum() > 100
+    assert np.all(cleared[near] == 0.0)
+    assert np.array_equal(cleared[~near], plain[~near])
+    assert np.abs(plain[near]).max() > 0.0  # there was something to clear
+
+
 @pytest.mark.parametrize("pair_symmetry", [True, False])
 def test_corrected_increments_conserve_momentum(physics_defaults, pair_symmetry):
     """The pair increment −m_a m_b (P_a/ρ_a² + P_b/ρ_b²)(L̄_ab − I)∇_a W_ab is antisymmetric in (a, b)

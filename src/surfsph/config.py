@@ -315,6 +315,7 @@ def format_dx(dx: float) -> str:
 # from before they existed.  At that value they are left out of every hash, so that a new option at
 # its neutral default neither reruns a finished study stage nor refuses a checkpoint of a long run.
 HASH_NEUTRAL_DEFAULTS = {("physics", "sps", "refresh_interval_steps"): 1,
+                         ("physics", "gradient_correction", "wall_clearance_ratio"): 0.0,
                          ("physics", "shifting"): {"mode": "none", "coefficient": 2.0,
                                                    "free_surface_divergence_2d": 1.5,
                                                    "free_surface_divergence_3d": 2.75, "max_shift_ratio": 0.05}}

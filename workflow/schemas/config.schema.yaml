@@ -551,6 +551,15 @@ properties:
             type: string
             enum: [eigenvalue, shepard]
             default: eigenvalue
+          wall_clearance_ratio:
+            description: >-
+              0 = the correction acts up to the walls and the bed; r > 0 = the standard gradient
+              (no correction) for particles within r x 2h of any wall plane or the bed, so that
+              the correction acts on the free surface and the interior only [assumed 0].
+            type: number
+            minimum: 0.0
+            maximum: 2.0
+            default: 0.0
       limits:
         description: Failure detectors (methods.md section 12).
         type: object

@@ -52,7 +52,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .forces import XX, XY, XZ, YY, YZ, ZZ, _by_colour, _components, _separation, add_moment_pair
+from .forces import XX, XY, XZ, YY, YZ, ZZ, _bed_facet, _by_colour, _components, _separation, add_moment_pair
 from .integrate import bed_height
 from .kernels import wendland, wendland_gradient_factor
 
@@ -275,7 +275,32 @@ def _weighted_inverse(moment, support, dim, support_low, support_high, use_eigen
             out[a, ZZ] = s * ((mxx * myy - mxy * mxy) / det - 1.0)
 
 
-def finish_matrices(positions, moment, support, support_low, support_high, walls, out, measure="eigenvalue"):
+@njit(cache=True, parallel=True)
+def _clear_near_walls(positions, planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, clearance, out):
+    """L̃_a − I = 0 (the standard gradient) for every particle within ``clearance`` of a wall plane or
+    the bed (distance along the normal; the bed's from its local tangent plane)."""
+    n, dim = positions.shape
+    use_bed = bed_heights.shape[0] > 1
+    for a in prange(n):
+        near = False
+        for p in range(planes.shape[0]):
+            d = 0.0
+            for k in range(dim):
+                d += (positions[a, k] - planes[p, k]) * planes[p, dim + k]
+            if d < clearance:
+                near = True
+        if use_bed and not near:
+            xa, ya, za = _components(positions, a, dim)
+            zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+            if (za - zb) / math.sqrt(1.0 + sx * sx + sy * sy) < clearance:
+                near = True
+        if near:
+            for c in range(6):
+                out[a, c] = 0.0
+
+
+def finish_matrices(positions, moment, support, support_low, support_high, walls, out, measure="eigenvalue",
+                    wall_clearance_m=0.0, clearance_walls=None):
     """L̃_a − I (n, 6: xx xy xz yy yz zz; y terms 0 in 2D) into ``out`` from the fluid sums of
     :func:`sum_moments` (``moment`` and ``support`` gain the walls' complements in place).
 
@@ -283,11 +308,15 @@ def finish_matrices(positions, moment, support, support_low, support_high, walls
     each wall's half-space complement (:func:`wall_complement_profile`) is added; then
     L̃_a = I + s_a (M_a^{−1} − I), s_a = clip((μ_a − low)/(high − low), 0, 1) with μ_a the smallest
     eigenvalue of M_a (``measure = "eigenvalue"``) or γ_a (``"shepard"``) (Bonet & Lok 1999;
-    module docstring).
+    module docstring).  ``wall_clearance_m`` > 0: L̃_a = I within that distance of any wall or the
+    bed of ``clearance_walls`` (physics.gradient_correction.wall_clearance_ratio).
     """
     if walls is not None:
         _wall_complements(positions, *walls, moment, support)
     _weighted_inverse(moment, support, positions.shape[1], support_low, support_high, measure == "eigenvalue", out)
+    if wall_clearance_m > 0.0:
+        # ``clearance_walls`` = (planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
+        _clear_near_walls(positions, *clearance_walls, float(wall_clearance_m), out)
 
 
 def correction_matrices(positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,

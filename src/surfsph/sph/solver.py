@@ -95,6 +95,7 @@ class SolverSettings:
     gradient_correction_support: tuple = (0.5, 0.8)
     gradient_correction_walls: str = "complement"
     gradient_correction_measure: str = "eigenvalue"
+    gradient_correction_wall_clearance_m: float = 0.0
     wall_images: str = "none"
     shifting_mode: str = "none"
     shifting_coefficient: float = 2.0
@@ -146,6 +147,7 @@ class SolverSettings:
             gradient_correction_support=tuple(float(v) for v in kgc.get("support", (0.5, 0.8))),
             gradient_correction_walls=str(kgc.get("wall_treatment", "complement")),
             gradient_correction_measure=str(kgc.get("measure", "eigenvalue")),
+            gradient_correction_wall_clearance_m=float(kgc.get("wall_clearance_ratio", 0.0)) * 2.0 * h,
             wall_images=str(physics.get("wall_images", "none")),
             shifting_mode=str(shift.get("mode", "none")),
             shifting_coefficient=float(shift.get("coefficient", 2.0)),
@@ -543,7 +545,9 @@ class Simulation:
             correction.sum_moments(pos, rho, self.mass, self.ff_start, self.ff_index, self.ff_blocks,
                                    s.pair_symmetry, h, norm, self._moment, self._support)
         correction.finish_matrices(pos, self._moment, self._support, lo, hi, walls, self._correction,
-                                   s.gradient_correction_measure)
+                                   s.gradient_correction_measure, s.gradient_correction_wall_clearance_m,
+                                   (self._current_planes(), w.bed_heights, w.bed_origin_x, w.bed_origin_y,
+                                    w.bed_spacing))
         p_over_rho2 = np.asarray(self.record[:, forces.R_P], dtype=np.float64)
         correction.add_corrected_increments(pos, vel, rho, self.mass, p_over_rho2, self.ff_start, self.ff_index,
                                             self.ff_blocks, s.pair_symmetry, h, norm, self._correction,
