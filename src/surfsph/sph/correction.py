@@ -152,16 +152,24 @@ def wall_complement_profile(dim: int, smoothing_length_m: float, n_samples: int 
 
 
 @njit(cache=True, inline="always")
-def _add_complement(moment, support, a, d, nx, ny, nz, table, step):
-    """Add Γ(d) and T(d)(I − n n) + N(d) n n of one wall (d clipped at 0; nothing beyond 2h)."""
+def complement_at(d, table, step):
+    """(Γ, T, N) of :func:`wall_complement_profile` at distance d (clipped at 0), linearly
+    interpolated; (0, 0, 0) at and beyond 2h."""
     f = max(d, 0.0) / step
     i = int(f)
     if i >= table.shape[0] - 1:
-        return
+        return 0.0, 0.0, 0.0
     t = f - i
-    gam = table[i, 0] * (1.0 - t) + table[i + 1, 0] * t
-    tan = table[i, 1] * (1.0 - t) + table[i + 1, 1] * t
-    nor = table[i, 2] * (1.0 - t) + table[i + 1, 2] * t
+    return (table[i, 0] * (1.0 - t) + table[i + 1, 0] * t, table[i, 1] * (1.0 - t) + table[i + 1, 1] * t,
+            table[i, 2] * (1.0 - t) + table[i + 1, 2] * t)
+
+
+@njit(cache=True, inline="always")
+def _add_complement(moment, support, a, d, nx, ny, nz, table, step):
+    """Add Γ(d) and T(d)(I − n n) + N(d) n n of one wall (d clipped at 0; nothing beyond 2h)."""
+    gam, tan, nor = complement_at(d, table, step)
+    if gam == 0.0 and tan == 0.0 and nor == 0.0:
+        return
     dn = nor - tan
     support[a] += gam
     moment[a, XX] += tan + dn * nx * nx

@@ -39,6 +39,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .correction import complement_at
 from .forces import _bed_facet, _by_colour, _components, _separation
 from .kernels import wendland_gradient_factor
 
@@ -113,13 +114,7 @@ def _gradient_blocks(colour, n_threads, positions, velocities, densities, masses
 @njit(cache=True, inline="always")
 def _complement_trace(d, dim, table, step):
     """∇·r of the half-space beyond a wall at distance d: (d − 1) T(d) + N(d); 0 beyond 2h."""
-    f = max(d, 0.0) / step
-    i = int(f)
-    if i >= table.shape[0] - 1:
-        return 0.0
-    t = f - i
-    tan = table[i, 1] * (1.0 - t) + table[i + 1, 1] * t
-    nor = table[i, 2] * (1.0 - t) + table[i + 1, 2] * t
+    _, tan, nor = complement_at(d, table, step)
     return (dim - 1) * tan + nor
 
 
