@@ -7,7 +7,10 @@ closed by a vertical wall, gauges every 0.5 m from 3h = 1.5 m to 5L = 14 m, wind
 height at each gauge (max - min of the water level over the window), the mean height against the
 target (criterion 5 %), the celerity from the first-harmonic phase against ω/k (criterion 2 %),
 the first-harmonic height 2 a1 at each gauge and its mean against the target (reported, not a
-criterion; docs/validation.md §3e''), the steps and the cost.
+criterion; docs/validation.md §3e''), the steps and the cost.  Two gauges read the water level:
+the highest particle within dx/2 of the gauge plus dx/2 (keys without prefix, the tests' gauge)
+and methods.md §10's mass-threshold gauge, where the kernel completeness crosses 0.5 on a line of
+nodes dx/4 apart (keys ``kernel_*``).
 
     PYTHONPATH=src python benchmarks/flume_waves.py --variant kgc gradient_correction.mode=kgc
 
@@ -95,6 +98,12 @@ def main(argv=None) -> int:
             "first_harmonic_rel_error": round(mean_h1 / TARGET_HEIGHT_M - 1.0, 4),
             "celerity_m_s": round(float(r["celerity"]), 5),
             "celerity_rel_error": round(float(r["celerity"] / r["celerity_linear"] - 1.0), 4),
+            "kernel_heights_m": [round(float(h), 4) for h in r["kernel_heights"]],
+            "kernel_height_rel_error": round(float(np.nanmean(r["kernel_heights"])) / TARGET_HEIGHT_M - 1.0, 4),
+            "kernel_first_harmonic_heights_m": [round(float(h), 4) for h in r["kernel_first_harmonic_heights"]],
+            "kernel_first_harmonic_rel_error":
+                round(float(np.nanmean(r["kernel_first_harmonic_heights"])) / TARGET_HEIGHT_M - 1.0, 4),
+            "kernel_celerity_rel_error": round(float(r["kernel_celerity"] / r["celerity_linear"] - 1.0), 4),
         }), flush=True)
     return 0
 

@@ -163,7 +163,11 @@ def test_wall_clearance_leaves_the_wall_layers_standard(physics_defaults):
 def test_corrected_increments_conserve_momentum(physics_defaults, pair_symmetry):
     """The pair increment −m_a m_b (P_a/ρ_a² + P_b/ρ_b²)(L̄_ab − I)∇_a W_ab is antisymmetric in (a, b)
     (L̄_ab = ½(L̃_a + L̃_b)), so Σ_a m_a Δa_a = 0 to round-off, with half and with full lists; and the
-    half list gives the full list's increments (same sums, another order)."""
+    half list gives the full list's increments (same sums, another order).  Energy: with the same
+    pair gradient G_ab in the continuity increment m_b v_ab · G_ab, the increments' work on the
+    particles and on the EOS's internal energy cancel pair by pair,
+    Σ_a m_a v_a · Δa_a + Σ_a m_a (P_a/ρ_a²) Δρ̇_a = 0 for any antisymmetric G_ab (Bonet & Lok 1999;
+    docs/validation.md §3c)."""
     results = []
     for symmetric in (pair_symmetry, not pair_symmetry):
         sim = _kgc_tank(physics_defaults, jitter=0.2, pair_symmetry=symmetric)
@@ -182,6 +186,11 @@ def test_corrected_increments_conserve_momentum(physics_defaults, pair_symmetry)
         scale = np.abs(sim.mass[:, None] * acc).sum()
         assert scale > 0
         assert np.abs(momentum).max() < 1e-12 * scale
+        kinetic_power = sim.mass * np.einsum("ij,ij->i", vel, acc)
+        internal_power = sim.mass * pressure / sim.rho**2 * drho
+        power_scale = np.abs(kinetic_power).sum() + np.abs(internal_power).sum()
+        assert power_scale > 0
+        assert abs(kinetic_power.sum() + internal_power.sum()) < 1e-12 * power_scale
         order = np.argsort(sim.ids)
         results.append((acc[order], drho[order]))
     np.testing.assert_allclose(results[0][0], results[1][0], rtol=0, atol=1e-9 * np.abs(results[0][0]).max())

@@ -291,6 +291,34 @@ def test_first_harmonic_height_ignores_what_the_crest_to_trough_height_adds():
     assert abs(h_pure[4] - 2 * a) < 1e-9 and math.isnan(h_pure[6])
 
 
+@pytest.mark.parametrize("h_over_dx", [1.3, 2.0])
+def test_mass_threshold_gauge_reads_a_still_surface(physics, h_over_dx):
+    """The flume's mass-threshold gauge (stability._Gauges with a grid; methods.md §10: the level
+    where α = Σ V_b W crosses 0.5 on a vertical line of nodes) on the still lattice of the tank,
+    hung from the SWL (top particles dx/2 below it), then with every particle raised by 0.3 dx.
+
+    For a continuum half-space α = ½ exactly at the interface; the lattice's quadrature error of
+    α in the bulk is 1 % (Shepard sum 1.010 at h = 1.3 dx, docs/validation.md §3c''), and with
+    |dα/dz| ≳ 1/(4h) across the surface that moves the crossing by at most 0.04 h: 0.05 dx at
+    h = 1.3 dx, 0.08 dx at 2.0 dx (measured: 0.0055 / 0.0010 dx at dx 0.02).  The particle gauge
+    (top particle + dx/2) reads the SWL there exactly.  A bad node range is refused."""
+    dx = 0.02
+    physics["smoothing_length_ratio"] = h_over_dx
+    sim = stability.build_tank(physics, dx=dx, width_m=1.0, depth_m=0.5)
+    h = sim.settings.smoothing_length_m
+    xs = np.array([0.305, 0.505, 0.695])  # inside a lattice column (x = 0.01 + 0.02 j), away from the walls
+    for lift in (0.0, 0.3 * dx):
+        gauge = stability._Gauges(xs, dx, grid=sim.grid, smoothing_length_m=h, z_range_m=(0.25, 0.8))
+        pos = sim.pos.copy()
+        pos[:, -1] += lift
+        gauge.sample(0, 0.0, pos, sim.vel, sim.rho, np.zeros_like(sim.rho), sim.mass, sim.cell_start)
+        level = np.asarray(gauge.eta_kernel[0])
+        assert np.all(np.abs(level - (0.5 + lift)) <= 0.04 * h), (lift, (level - 0.5 - lift) / dx)
+        np.testing.assert_allclose(gauge.eta[0], 0.5 + lift, atol=1e-9)
+    with pytest.raises(ValueError, match="z_range_m"):
+        stability._Gauges(xs, dx, grid=sim.grid, smoothing_length_m=h, z_range_m=(0.8, 0.25))
+
+
 @pytest.mark.slow
 def test_volume_drift_over_100_wave_periods(physics, single_thread, record_property):
     """Issue 6: Σ m/ρ over 100 wave periods in 2D stays within 0.5 % with the default Shepard filter

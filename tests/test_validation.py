@@ -400,6 +400,13 @@ def _flume_check(r, target_h, height_tol, celerity_tol, record_property):
     # predicts; docs/validation.md §3e'') beside the criterion's max − min height
     mean_h1 = float(np.nanmean(r["first_harmonic_heights"]))
     _report(record_property, first_harmonic_height_m=mean_h1, first_harmonic_height_rel_error=mean_h1 / target_h - 1.0)
+    # reported too: methods.md §10's mass-threshold gauge (α = 0.5 on a line of nodes) beside the
+    # highest-particle gauge the criterion reads
+    mean_hk = float(np.nanmean(r["kernel_heights"]))
+    mean_hk1 = float(np.nanmean(r["kernel_first_harmonic_heights"]))
+    _report(record_property, kernel_gauge_height_rel_error=mean_hk / target_h - 1.0,
+            kernel_gauge_first_harmonic_rel_error=mean_hk1 / target_h - 1.0,
+            kernel_gauge_celerity_rel_error=float(r["kernel_celerity"] / r["celerity_linear"] - 1.0))
     _report(record_property, mean_wave_height_m=mean_h, height_rel_error=mean_h / target_h - 1.0,
             celerity_m_s=float(r["celerity"]), celerity_rel_error=float(c_err), n_fluid=r["sim"].n_fluid,
             steps=r["sim"].step)

@@ -279,11 +279,31 @@ class _Monitor:
 
 class _Gauges:
     """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2 (also used by
-    tests/test_validation.py)."""
+    tests/test_validation.py).  With ``grid`` (the solver's CellGrid), ``smoothing_length_m`` and
+    ``z_range_m`` also methods.md §10's mass-threshold gauge (``eta_kernel``): a vertical line of
+    fixed nodes dx/4 apart from z_range_m[0] to z_range_m[1] at each x, the kernel completeness
+    α_n = Σ_b V_b W_nb gathered there (probes.gather_probe_samples) and the level where α crosses
+    0.5 interpolated linearly (probes.water_level_from_alpha; NaN when the lowest node is dry or
+    every node wet).  Over a still lattice hung from the SWL the two agree; in a moving wave the
+    particle gauge reads a single particle's excursion, the mass threshold a kernel average."""
 
-    def __init__(self, xs, dx):
+    def __init__(self, xs, dx, grid=None, smoothing_length_m: float | None = None, z_range_m=None):
         self.xs, self.dx = np.asarray(xs, dtype=float), dx
-        self.t, self.eta = [], []
+        self.t, self.eta, self.eta_kernel = [], [], []
+        self._grid = grid
+        if grid is not None:
+            from .probes import node_cell_coordinates
+
+            lo, hi = (float(v) for v in z_range_m)
+            if not (smoothing_length_m and smoothing_length_m > 0 and hi > lo):
+                raise ValueError("the mass-threshold gauge needs smoothing_length_m > 0 and z_range_m = (lo, hi), hi > lo")
+            self._levels = np.arange(lo, hi + 1e-9, 0.25 * dx)
+            xs_nodes = np.repeat(self.xs, self._levels.size)
+            zs_nodes = np.tile(self._levels, self.xs.size)
+            self._nodes = np.ascontiguousarray(np.column_stack([xs_nodes, zs_nodes]))
+            self._node_cells = node_cell_coordinates(self._nodes, grid.origin_m, grid.cell_size_m, grid.shape)
+            self._h = float(smoothing_length_m)
+            self._out = np.empty((self._nodes.shape[0], 6))
 
     def sample(self, index, t, pos, vel, rho, p, mass, cell_start):
         x, z = pos[:, 0], pos[:, 1]
@@ -293,6 +313,14 @@ class _Gauges:
             row.append(z[m].max() + 0.5 * self.dx if m.any() else np.nan)
         self.t.append(t)
         self.eta.append(row)
+        if self._grid is not None:
+            from .probes import gather_probe_samples, water_level_from_alpha
+
+            gather_probe_samples(self._nodes, self._node_cells, pos, vel, rho, p, mass, cell_start,
+                                 self._grid.shape, self._h, 0.5, self._out)
+            alpha = self._out[:, 5].reshape(1, self.xs.size, self._levels.size)
+            z_nodes = np.broadcast_to(self._levels, (self.xs.size, self._levels.size))
+            self.eta_kernel.append(water_level_from_alpha(alpha, np.ascontiguousarray(z_nodes), 0.5)[0])
 
     def flush(self):
         pass
@@ -360,19 +388,27 @@ def run_flume(physics: dict, dx: float, gauges_x, t_window, **flume_kw) -> dict:
     """Run :func:`build_flume` to ``t_window[1]`` and measure its waves at ``gauges_x`` [m]
     (:class:`_Gauges`, :func:`progressive_wave_measures`; methods.md §13's Biesel check,
     tests/test_validation.py).  Returns the simulation, the paddle motion, the heights, the
-    celerity and its linear value ω/k, and the first-harmonic heights 2 a₁ per gauge."""
+    celerity and its linear value ω/k, and the first-harmonic heights 2 a₁ per gauge, read by the
+    highest-particle gauge, and the same three (``kernel_*``) read by methods.md §10's
+    mass-threshold gauge on nodes from h/2 to h + 3H (h the depth, H the wave height)."""
     from .sph import runner
 
     sim, motion = build_flume(physics, dx, **flume_kw)
-    gauges = _Gauges(gauges_x, dx)
+    depth = motion.depth_m
+    gauges = _Gauges(gauges_x, dx, grid=sim.grid, smoothing_length_m=sim.settings.smoothing_length_m,
+                     z_range_m=(0.5 * depth, depth + 3.0 * motion.wave_height_m))
     sim.add_sampler(gauges)
     runner.run(sim, t_window[1], progress_interval_wall_s=1e9)
     eta = np.asarray(gauges.eta) - motion.depth_m
     heights, celerity = progressive_wave_measures(gauges.t, eta, gauges_x, motion.omega, t_window)
+    eta_k = np.asarray(gauges.eta_kernel) - motion.depth_m
+    heights_k, celerity_k = progressive_wave_measures(gauges.t, eta_k, gauges_x, motion.omega, t_window)
     t = np.asarray(gauges.t)
     w = (t >= t_window[0] - 1e-9) & (t <= t_window[1] + 1e-9)
     return {"sim": sim, "motion": motion, "heights": heights, "celerity": celerity,
             "celerity_linear": motion.celerity_m_s,
+            "kernel_heights": heights_k, "kernel_celerity": celerity_k,
+            "kernel_first_harmonic_heights": first_harmonic_heights(t[w], eta_k[w], motion.omega),
             "first_harmonic_heights": first_harmonic_heights(t[w], eta[w], motion.omega)}
 
 
