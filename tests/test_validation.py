@@ -230,6 +230,11 @@ def test_hydrostatic_tank_3d_with_mirror_walls(physics, make_tank, record_proper
 # 2D tank, the 2D dam break at a/dx 20 and 40, the still tank and the 3D tank and dam break alike.
 WIDE_GUARDED_MIRROR = dict(MIRROR_WALLS_3D, boundary_force_coefficient_2d=1.0, smoothing_length_ratio=1.5)
 
+# The same walls with h = 2.0 dx (sixteenth session, docs/validation.md 3c''''): more neighbours cut the
+# standing wave's decay to 1.2 % per period at dx 0.02 (3.3 % at 1.5 dx).  2D only: in the 3D box at
+# dx 0.04 the wider free-surface layer (2h = 0.16 m) reaches the top pressure bin (2.99 %, criterion 2 %).
+WIDE_GUARDED_MIRROR_H2 = dict(WIDE_GUARDED_MIRROR, smoothing_length_ratio=2.0)
+
 
 def test_hydrostatic_tank_with_wide_guarded_mirror_walls(physics, make_tank, record_property):
     """The 2D tank and criteria of :func:`test_hydrostatic_tank` (C = 0.2, as the other mirror-wall
@@ -238,6 +243,17 @@ def test_hydrostatic_tank_with_wide_guarded_mirror_walls(physics, make_tank, rec
     1.3 dx the same walls leave a column's lowest particle 1.4 dx above the floor (the gap criterion
     fails, docs/validation.md 3e'')."""
     physics.update(WIDE_GUARDED_MIRROR, cfl_factor=0.2)
+    dx = 0.02
+    r = run_hydrostatic(physics, make_tank, dx=dx)
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    _check_hydrostatic(r, dx, TANK_2D_ENERGY_J)
+
+
+def test_hydrostatic_tank_with_wide_guarded_mirror_walls_h2(physics, make_tank, record_property):
+    """The 2D tank and criteria of :func:`test_hydrostatic_tank` (C = 0.2) with
+    :data:`WIDE_GUARDED_MIRROR_H2` (h = 2.0 dx).  Measured: max bin error 1.28 %, lowest particle
+    0.49 dx above the floor, surface drop −0.5 mm, kinetic energy at most 1e-4 J."""
+    physics.update(WIDE_GUARDED_MIRROR_H2, cfl_factor=0.2)
     dx = 0.02
     r = run_hydrostatic(physics, make_tank, dx=dx)
     _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
@@ -353,6 +369,20 @@ def test_dambreak_front_with_wide_guarded_mirror_walls(physics, make_dambreak, r
     at a/dx 40 (the free-slip front leads Martin & Moyce after T ≈ 1 by a little more at the finer
     resolution; at h = 1.3 dx the same walls gave 0.140 / 0.157)."""
     physics.update(WIDE_GUARDED_MIRROR)
+    times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx)
+    _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
+            max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
+    assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+@pytest.mark.parametrize("a_over_dx", [20, pytest.param(40, marks=pytest.mark.slow)])
+def test_dambreak_front_with_wide_guarded_mirror_walls_h2(physics, make_dambreak, reference_dir, record_property,
+                                                           a_over_dx):
+    """The 2D dam break of :func:`test_dambreak_front_martin_moyce` (same front, time shift and
+    tolerance 0.15) with :data:`WIDE_GUARDED_MIRROR_H2` (h = 2.0 dx).  Measured max |ΔZ|: 0.102 at
+    a/dx 20, 0.125 at a/dx 40 (39 s on one thread: slow); as at h = 1.5 dx (0.113 / 0.141) the
+    error grows a little with resolution."""
+    physics.update(WIDE_GUARDED_MIRROR_H2)
     times, z_sim, err, err_raw = run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx)
     _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
             max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
@@ -513,6 +543,29 @@ def test_standing_wave_keeps_its_amplitude(standing_wave_run, record_property):
     3.7 periods on average, so keeping the mean height within 5 % needs r ≥ 0.95^(1/3.7) = 0.986 per
     period; over the two periods before the third, max |B| over [2T, 3T) ≥ 0.986² = 0.973."""
     kept = standing_wave_run["b_max_per_period"]
+    _report(record_property, b_max_period_1=kept[1], b_max_period_2=kept[2])
+    assert kept[2] >= 0.973, kept
+
+
+@pytest.mark.slow
+def test_standing_wave_keeps_its_amplitude_with_wide_guarded_walls_h2(physics, record_property):
+    """The criterion of :func:`test_standing_wave_keeps_its_amplitude` (max |B| over the third period
+    ≥ 0.973) at dx = 0.02 m with :data:`WIDE_GUARDED_MIRROR_H2` (h = 2.0 dx), C = 0.3.  Measured
+    (benchmarks/wave_damping.py, 4 periods): max |B| 0.980 / 0.975 / 0.957 in periods 1-3, 1.2 %
+    per period (dx 0.04: 0.958 in the third period, so the coarse test would fail; h = 1.5 dx at
+    dx 0.02: 0.923).  About 3 minutes on one thread."""
+    import numba
+
+    from surfsph.standing_wave import run_standing_wave
+
+    physics.update(WIDE_GUARDED_MIRROR_H2)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        r = run_standing_wave(physics, 0.02, periods=3.0, amplitude_m=0.05)
+    finally:
+        numba.set_num_threads(old)
+    kept = r["b_max_per_period"]
     _report(record_property, b_max_period_1=kept[1], b_max_period_2=kept[2])
     assert kept[2] >= 0.973, kept
 
