@@ -533,8 +533,10 @@ def test_standing_wave_period_matches_linear_dispersion(standing_wave_run, recor
 @pytest.mark.xfail(reason="Open (issue 3): with the defaults the mode keeps 0.75 of its velocity amplitude after "
                           "one period and 0.55 after two (criterion 0.973): 28 % loss per period at dx 0.04 m, 16 % "
                           "at 0.02 m; a larger h/dx (7-10 % at h = 1.5-2.0 dx, dx 0.02) and the kernel gradient "
-                          "correction option (4.5 %; 1.7 % with delta-SPH, dx 0.02) reduce it "
-                          "(docs/validation.md §3c', §3c'').", strict=False, raises=AssertionError)
+                          "correction option (4.5 %; 1.7 % with delta-SPH, dx 0.02) reduce it, and the wide "
+                          "guarded mirror walls at h = 2.0 dx keep 0.975 at dx 0.02 (1.2 % per period; slow "
+                          "test below) but 0.958 at this test's dx 0.04 "
+                          "(docs/validation.md §3c', §3c'', §3c).", strict=False, raises=AssertionError)
 def test_standing_wave_keeps_its_amplitude(standing_wave_run, record_property):
     """Numerical damping of the same standing wave.  Inviscid linear theory keeps max |B| at 1 in every
     period (viscous decay exp(−2νk²t) is 1.5e-5 per period for water here (2νk²T), Lamb 1932, ch. XI).
