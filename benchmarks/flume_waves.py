@@ -10,7 +10,9 @@ the first-harmonic height 2 a1 at each gauge and its mean against the target (re
 criterion; docs/validation.md §3e''), the steps and the cost.  Two gauges read the water level:
 the highest particle within dx/2 of the gauge plus dx/2 (keys without prefix, the tests' gauge)
 and methods.md §10's mass-threshold gauge, where the kernel completeness crosses 0.5 on a line of
-nodes dx/4 apart (keys ``kernel_*``).
+nodes dx/4 apart (keys ``kernel_*``).  ``period_mean_height`` is the mean wave height: crest to
+trough in each whole period of the window, averaged over periods and gauges
+(stability.wave_statistics).  ``--save-records DIR`` keeps both gauges' records.
 
     PYTHONPATH=src python benchmarks/flume_waves.py --variant kgc gradient_correction.mode=kgc
 
@@ -50,6 +52,8 @@ def main(argv=None) -> int:
                     help="measurement window [s] (test: 11.5 14.5)")
     ap.add_argument("--second-order", action="store_true", help="Madsen's second-order paddle term")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--save-records", type=Path, default=None, metavar="DIR",
+                    help="write each variant's gauge records to DIR/flume_<variant>.npz (atomic)")
     ap.add_argument("--variant", nargs="+", action="append", metavar=("NAME", "KEY=VALUE"),
                     help="a named set of physics overrides (repeatable)")
     args = ap.parse_args(argv)
@@ -63,7 +67,8 @@ def main(argv=None) -> int:
     import numba
 
     sys.path.insert(0, str(ROOT / "src"))
-    from surfsph.stability import run_flume
+    from surfsph.atomic import atomic_path
+    from surfsph.stability import run_flume, wave_statistics
 
     numba.set_num_threads(args.threads)
     base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["physics"]
@@ -85,6 +90,15 @@ def main(argv=None) -> int:
         sim = r["sim"]
         mean_h = float(np.mean(r["heights"]))
         mean_h1 = float(np.nanmean(r["first_harmonic_heights"]))  # 2 a1, what Biesel's transfer function predicts
+        omega = r["motion"].omega
+        # mean wave height: crest-to-trough in each whole period of the window, averaged over periods and gauges
+        period_h, _ = wave_statistics(r["times_s"], r["eta_m"], gauges_x, omega, tuple(args.window))
+        kernel_period_h, _ = wave_statistics(r["times_s"], r["kernel_eta_m"], gauges_x, omega, tuple(args.window))
+        if args.save_records is not None:
+            with atomic_path(args.save_records / f"flume_{spec[0]}.npz") as tmp:
+                with open(tmp, "wb") as fh:
+                    np.savez_compressed(fh, times_s=r["times_s"], eta_m=r["eta_m"], kernel_eta_m=r["kernel_eta_m"],
+                                        gauges_x_m=gauges_x, window_s=np.asarray(args.window))
         print(json.dumps({
             "variant": spec[0], "overrides": spec[1:], "dx_m": args.dx, "length_m": args.length,
             "second_order": args.second_order, "window_s": list(args.window), "threads": args.threads,
@@ -104,6 +118,8 @@ def main(argv=None) -> int:
             "kernel_first_harmonic_rel_error":
                 round(float(np.nanmean(r["kernel_first_harmonic_heights"])) / TARGET_HEIGHT_M - 1.0, 4),
             "kernel_celerity_rel_error": round(float(r["kernel_celerity"] / r["celerity_linear"] - 1.0), 4),
+            "period_mean_height_rel_error": round(period_h / TARGET_HEIGHT_M - 1.0, 4),
+            "kernel_period_mean_height_rel_error": round(kernel_period_h / TARGET_HEIGHT_M - 1.0, 4),
         }), flush=True)
     return 0
 

@@ -390,7 +390,8 @@ def run_flume(physics: dict, dx: float, gauges_x, t_window, **flume_kw) -> dict:
     tests/test_validation.py).  Returns the simulation, the paddle motion, the heights, the
     celerity and its linear value ω/k, and the first-harmonic heights 2 a₁ per gauge, read by the
     highest-particle gauge, and the same three (``kernel_*``) read by methods.md §10's
-    mass-threshold gauge on nodes from h/2 to h + 3H (h the depth, H the wave height)."""
+    mass-threshold gauge on nodes from h/2 to h + 3H (h the depth, H the wave height); and both
+    records η − h (``eta_m``, ``kernel_eta_m``: samples × gauges) at the sample times ``times_s``."""
     from .sph import runner
 
     sim, motion = build_flume(physics, dx, **flume_kw)
@@ -409,6 +410,7 @@ def run_flume(physics: dict, dx: float, gauges_x, t_window, **flume_kw) -> dict:
             "celerity_linear": motion.celerity_m_s,
             "kernel_heights": heights_k, "kernel_celerity": celerity_k,
             "kernel_first_harmonic_heights": first_harmonic_heights(t[w], eta_k[w], motion.omega),
+            "times_s": t, "eta_m": eta, "kernel_eta_m": eta_k,
             "first_harmonic_heights": first_harmonic_heights(t[w], eta[w], motion.omega)}
 
 
