@@ -494,6 +494,38 @@ def test_piston_flume_biesel_with_wide_guarded_mirror_walls(physics, record_prop
     _flume_check(r, 0.1, 0.05, 0.02, record_property)
 
 
+@pytest.mark.slow
+def test_piston_flume_biesel_with_wide_guarded_mirror_walls_h2(physics, record_property):
+    """The slow Biesel flume above (dx 0.02, 24 m, gauges 1.5-14 m = 3h-5L, window 11.5-14.5 s) with
+    :data:`WIDE_GUARDED_MIRROR_H2` (h = 2.0 dx) and Madsen's second-order paddle term (methods.md §9's
+    option, which keeps the paddle from radiating a free second harmonic), read as methods.md asks:
+    the water level by §10's mass-threshold gauge (α = 0.5 on a line of nodes) and §13's mean wave
+    height H as the crest-to-trough height of each whole period of the window, averaged over the
+    periods and the gauges (:func:`surfsph.stability.wave_statistics`); criteria unchanged, H within
+    5 % of 0.1 m and the celerity within 2 % of ω/k.  Measured 2026-12-18 (benchmarks/flume_waves.py
+    --second-order --threads 2, the same run_flume call; 2 010 s, 44 257 steps): mean H **+0.7 %**,
+    celerity +0.62 %; reported beside them: the window's max − min with this gauge +5.6 %, 2a₁ −2.2 %
+    (0.106 m at 1.5 m, 0.091-0.099 m at 12-14 m), and the highest-particle gauge of the tests above
+    +17.8 % (per period) / +30.4 % (max − min).  First-order paddle, same walls (no records kept):
+    mass-threshold max − min +5.7 %, 2a₁ −1.6 %, celerity +0.40 %."""
+    from surfsph.stability import wave_statistics
+
+    physics.update(WIDE_GUARDED_MIRROR_H2)
+    gauges_x = np.arange(1.5, 14.01, 0.5)
+    window = (11.5, 14.5)
+    r = run_flume(physics, 0.02, gauges_x, window, flat_length_m=24.0, second_order=True)
+    omega = r["motion"].omega
+    mean_h, _ = wave_statistics(r["times_s"], r["kernel_eta_m"], gauges_x, omega, window)
+    particle_h, _ = wave_statistics(r["times_s"], r["eta_m"], gauges_x, omega, window)
+    c_err = float(r["kernel_celerity"] / r["celerity_linear"] - 1.0)
+    _report(record_property, kernel_gauge_mean_height_rel_error=mean_h / 0.1 - 1.0,
+            particle_gauge_mean_height_rel_error=particle_h / 0.1 - 1.0,
+            kernel_gauge_first_harmonic_rel_error=float(np.nanmean(r["kernel_first_harmonic_heights"])) / 0.1 - 1.0,
+            kernel_gauge_celerity_rel_error=c_err, n_fluid=r["sim"].n_fluid, steps=r["sim"].step)
+    assert abs(mean_h / 0.1 - 1.0) <= 0.05
+    assert abs(c_err) <= 0.02
+
+
 # --------------------------------------------------------------------------- (c') standing wave
 @pytest.fixture(scope="module")
 def standing_wave_run(physics_defaults):
