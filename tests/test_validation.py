@@ -568,7 +568,7 @@ def test_standing_wave_period_matches_linear_dispersion(standing_wave_run, recor
                           "correction option (4.5 %; 1.7 % with delta-SPH, dx 0.02) reduce it, and the wide "
                           "guarded mirror walls at h = 2.0 dx keep 0.975 at dx 0.02 (1.2 % per period; slow "
                           "test below) but 0.958 at this test's dx 0.04 "
-                          "(docs/validation.md §3c', §3c'', §3c).", strict=False, raises=AssertionError)
+                          "(docs/validation.md §3c', §3c'', §3c'''').", strict=False, raises=AssertionError)
 def test_standing_wave_keeps_its_amplitude(standing_wave_run, record_property):
     """Numerical damping of the same standing wave.  Inviscid linear theory keeps max |B| at 1 in every
     period (viscous decay exp(−2νk²t) is 1.5e-5 per period for water here (2νk²T), Lamb 1932, ch. XI).
@@ -583,11 +583,11 @@ def test_standing_wave_keeps_its_amplitude(standing_wave_run, record_property):
 
 @pytest.mark.slow
 def test_standing_wave_keeps_its_amplitude_with_wide_guarded_walls_h2(physics, record_property):
-    """The criterion of :func:`test_standing_wave_keeps_its_amplitude` (max |B| over the third period
+    """The criterion of :func:`test_standing_wave_keeps_its_amplitude` (max |B| over [2T, 3T)
     ≥ 0.973) at dx = 0.02 m with :data:`WIDE_GUARDED_MIRROR_H2` (h = 2.0 dx), C = 0.3.  Measured
-    (benchmarks/wave_damping.py, 4 periods): max |B| 0.980 / 0.975 / 0.957 in periods 1-3, 1.2 %
-    per period (dx 0.04: 0.958 in the third period, so the coarse test would fail; h = 1.5 dx at
-    dx 0.02: 0.923).  About 3 minutes on one thread."""
+    (benchmarks/wave_damping.py, 4 periods): max |B| 0.980 / 0.975 / 0.957 over [T, 2T) / [2T, 3T) /
+    [3T, 4T), 1.2 % per period; this test 0.9747 (dx 0.04: 0.958 over [2T, 3T), so the coarse test
+    would fail; h = 1.5 dx at dx 0.02: 0.923).  About 3 minutes on one thread."""
     import numba
 
     from surfsph.standing_wave import run_standing_wave
