@@ -494,6 +494,48 @@ def test_piston_flume_biesel_with_wide_guarded_mirror_walls(physics, record_prop
     _flume_check(r, 0.1, 0.05, 0.02, record_property)
 
 
+def _flume_check_as_methods_reads_it(r, gauges_x, window, record_property, target_h=0.1):
+    """methods.md's reading of the Biesel criterion: the water level from §10's mass-threshold gauge,
+    §13's mean wave height H as the crest-to-trough height of each whole period of the window,
+    averaged over the periods and the gauges (:func:`surfsph.stability.wave_statistics`); H within
+    5 % of the target and the celerity (first-harmonic phase, same gauge) within 2 % of ω/k."""
+    from surfsph.stability import wave_statistics
+
+    omega = r["motion"].omega
+    mean_h, _ = wave_statistics(r["times_s"], r["kernel_eta_m"], gauges_x, omega, window)
+    particle_h, _ = wave_statistics(r["times_s"], r["eta_m"], gauges_x, omega, window)
+    c_err = float(r["kernel_celerity"] / r["celerity_linear"] - 1.0)
+    _report(record_property, kernel_gauge_mean_height_rel_error=mean_h / target_h - 1.0,
+            particle_gauge_mean_height_rel_error=particle_h / target_h - 1.0,
+            kernel_gauge_first_harmonic_rel_error=float(np.nanmean(r["kernel_first_harmonic_heights"])) / target_h - 1.0,
+            kernel_gauge_celerity_rel_error=c_err, n_fluid=r["sim"].n_fluid, steps=r["sim"].step)
+    assert abs(mean_h / target_h - 1.0) <= 0.05
+    assert abs(c_err) <= 0.02
+
+
+@pytest.mark.slow  # 1 min, but its height passes by 0.5 %: its sensitivity to round-off (thread count, CPU) is not measured yet
+def test_piston_flume_coarse_with_wide_guarded_mirror_walls_h2(physics, record_property):
+    """The coarse flume of :func:`test_piston_flume_coarse` (dx 0.05, 12 m, gauges 1.5-3 m, window
+    4.5-7.5 s) with :data:`WIDE_GUARDED_MIRROR_H2` and Madsen's paddle term, read as methods.md asks
+    (:func:`_flume_check_as_methods_reads_it`); one thread, so the run is the measured one.
+    Measured 2026-12-18 (benchmarks/flume_waves.py, 58 s): mean H +4.5 %, celerity +0.97 % (the
+    highest-particle gauge: +17 % per period, +34 % max − min, celerity +3.3 %); the first-order
+    paddle gives the same (+4.5 %, +0.95 %), h = 1.5 dx −0.6 % / +1.75 %, and methods.md's
+    defaults −27 % / −5.3 % (the damping of docs/validation.md §3c')."""
+    import numba
+
+    physics.update(WIDE_GUARDED_MIRROR_H2)
+    gauges_x = np.arange(1.5, 3.01, 0.25)
+    window = (4.5, 7.5)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        r = run_flume(physics, 0.05, gauges_x, window, second_order=True)
+    finally:
+        numba.set_num_threads(old)
+    _flume_check_as_methods_reads_it(r, gauges_x, window, record_property)
+
+
 @pytest.mark.slow
 def test_piston_flume_biesel_with_wide_guarded_mirror_walls_h2(physics, record_property):
     """The slow Biesel flume above (dx 0.02, 24 m, gauges 1.5-14 m = 3h-5L, window 11.5-14.5 s) with
@@ -508,22 +550,11 @@ def test_piston_flume_biesel_with_wide_guarded_mirror_walls_h2(physics, record_p
     (0.106 m at 1.5 m, 0.091-0.099 m at 12-14 m), and the highest-particle gauge of the tests above
     +17.8 % (per period) / +30.4 % (max − min).  First-order paddle, same walls (no records kept):
     mass-threshold max − min +5.7 %, 2a₁ −1.6 %, celerity +0.40 %."""
-    from surfsph.stability import wave_statistics
-
     physics.update(WIDE_GUARDED_MIRROR_H2)
     gauges_x = np.arange(1.5, 14.01, 0.5)
     window = (11.5, 14.5)
     r = run_flume(physics, 0.02, gauges_x, window, flat_length_m=24.0, second_order=True)
-    omega = r["motion"].omega
-    mean_h, _ = wave_statistics(r["times_s"], r["kernel_eta_m"], gauges_x, omega, window)
-    particle_h, _ = wave_statistics(r["times_s"], r["eta_m"], gauges_x, omega, window)
-    c_err = float(r["kernel_celerity"] / r["celerity_linear"] - 1.0)
-    _report(record_property, kernel_gauge_mean_height_rel_error=mean_h / 0.1 - 1.0,
-            particle_gauge_mean_height_rel_error=particle_h / 0.1 - 1.0,
-            kernel_gauge_first_harmonic_rel_error=float(np.nanmean(r["kernel_first_harmonic_heights"])) / 0.1 - 1.0,
-            kernel_gauge_celerity_rel_error=c_err, n_fluid=r["sim"].n_fluid, steps=r["sim"].step)
-    assert abs(mean_h / 0.1 - 1.0) <= 0.05
-    assert abs(c_err) <= 0.02
+    _flume_check_as_methods_reads_it(r, gauges_x, window, record_property)
 
 
 # --------------------------------------------------------------------------- (c') standing wave
