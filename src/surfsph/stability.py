@@ -304,6 +304,7 @@ class _Gauges:
             self._node_cells = node_cell_coordinates(self._nodes, grid.origin_m, grid.cell_size_m, grid.shape)
             self._h = float(smoothing_length_m)
             self._out = np.empty((self._nodes.shape[0], 6))
+            self._z_nodes = np.ascontiguousarray(np.broadcast_to(self._levels, (self.xs.size, self._levels.size)))
 
     def sample(self, index, t, pos, vel, rho, p, mass, cell_start):
         x, z = pos[:, 0], pos[:, 1]
@@ -319,8 +320,7 @@ class _Gauges:
             gather_probe_samples(self._nodes, self._node_cells, pos, vel, rho, p, mass, cell_start,
                                  self._grid.shape, self._h, 0.5, self._out)
             alpha = self._out[:, 5].reshape(1, self.xs.size, self._levels.size)
-            z_nodes = np.broadcast_to(self._levels, (self.xs.size, self._levels.size))
-            self.eta_kernel.append(water_level_from_alpha(alpha, np.ascontiguousarray(z_nodes), 0.5)[0])
+            self.eta_kernel.append(water_level_from_alpha(alpha, self._z_nodes, 0.5)[0])
 
     def flush(self):
         pass
