@@ -260,6 +260,25 @@ def test_hydrostatic_tank_with_wide_guarded_mirror_walls_h2(physics, make_tank, 
     _check_hydrostatic(r, dx, TANK_2D_ENERGY_J)
 
 
+@pytest.mark.parametrize("dx", [
+    pytest.param(0.04, marks=pytest.mark.xfail(
+        reason="Open (issue 3): at dx 0.04 with h = 2.0 dx the free-surface layer 2h = 0.16 m reaches the top "
+               "pressure bin (0.10-0.14 m below the SWL), which settles 2.99 % off hydrostatic (criterion 2 %; "
+               "the same in a box twice as wide; docs/validation.md 3c'''').", strict=False, raises=AssertionError)),
+    0.02])
+@pytest.mark.slow  # 1 min at dx 0.04 (a known failure), 15 min at dx 0.02
+def test_hydrostatic_tank_3d_with_wide_guarded_mirror_walls_h2(physics, make_tank, record_property, dx):
+    """The 3D box of :func:`test_hydrostatic_tank_3d_with_mirror_walls` (0.4 m × 0.4 m × 0.48 m)
+    with :data:`WIDE_GUARDED_MIRROR_H2` (h = 2.0 dx), C = 0.2, same criteria.  Measured: dx 0.04
+    max bin error 2.99 % (its top bin); dx 0.02 (9 600 particles, 7 796 steps, 918 s on one thread
+    beside another job) 0.47 % — the surface layer 2h = 0.08 m then stays above the bins — lowest
+    particle 0.49 dx above the floor, surface 0.5 mm above the SWL, kinetic energy ≤ 1.7e-5 J."""
+    physics.update(WIDE_GUARDED_MIRROR_H2, cfl_factor=0.2)
+    r = run_hydrostatic(physics, make_tank, **dict(TANK_3D, dx=dx))
+    _report(record_property, **{k: v for k, v in r.items() if isinstance(v, float)})
+    _check_hydrostatic(r, dx, TANK_3D_ENERGY_J)
+
+
 def test_hydrostatic_tank_3d_with_wide_guarded_mirror_walls(physics, make_tank, record_property):
     """The 3D box of :func:`test_hydrostatic_tank_3d_with_mirror_walls` with the kernel at h = 1.5 dx
     (:data:`WIDE_GUARDED_MIRROR`), C = 0.2, same criteria.  Measured: max bin error 1.49 % (h = 1.3
@@ -387,6 +406,28 @@ def test_dambreak_front_with_wide_guarded_mirror_walls_h2(physics, make_dambreak
     _report(record_property, max_abs_error_shifted=float(np.max(np.abs(err))),
             max_abs_error_unshifted=float(np.max(np.abs(err_raw))), Z_at_T2_5=float(z_sim[-1]))
     assert np.max(np.abs(err)) <= 0.15, dict(zip(times.round(2), err.round(3)))
+
+
+@pytest.mark.slow
+def test_dambreak_front_converges_with_wide_guarded_mirror_walls_h2(physics, make_dambreak, reference_dir,
+                                                                     record_property):
+    """The front of :func:`test_dambreak_front_with_wide_guarded_mirror_walls_h2` at a/dx = 20, 40
+    and 80 (≈ 3.5 min on one thread): the change of Z(T) between successive resolutions (max over
+    T ≤ 2.5) must shrink when a/dx doubles — the front converges, so its numerical error falls with
+    resolution even though its distance from Martin & Moyce grows towards the free-slip model's
+    own bias (measured: changes 0.046 then 0.021; max |ΔZ| against the data 0.102 / 0.125 / 0.138;
+    Richardson's limit at T = 2.0 about 0.15 ahead of the data; docs/validation.md §3c'''').  The
+    criterion is the definition of convergence (ratio < 1), no tolerance."""
+    physics.update(WIDE_GUARDED_MIRROR_H2)
+    fronts, errors = [], []
+    for a_over_dx in (20, 40, 80):
+        times, z_sim, err, _ = run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx)
+        fronts.append(z_sim)
+        errors.append(float(np.max(np.abs(err))))
+    changes = [float(np.max(np.abs(fronts[i + 1] - fronts[i]))) for i in range(2)]
+    _report(record_property, change_20_40=changes[0], change_40_80=changes[1], ratio=changes[1] / changes[0],
+            max_abs_error_20=errors[0], max_abs_error_40=errors[1], max_abs_error_80=errors[2])
+    assert changes[1] < changes[0], (changes, errors)
 
 
 def test_dambreak_front_3d_with_wide_guarded_mirror_walls(physics, reference_dir, record_property):
