@@ -554,26 +554,22 @@ def _flume_check_as_methods_reads_it(r, gauges_x, window, record_property, targe
     assert abs(c_err) <= 0.02
 
 
-@pytest.mark.slow  # 1 min, but its height passes by 0.5 %: its sensitivity to round-off (thread count, CPU) is not measured yet
 def test_piston_flume_coarse_with_wide_guarded_mirror_walls_h2(physics, record_property):
     """The coarse flume of :func:`test_piston_flume_coarse` (dx 0.05, 12 m, gauges 1.5-3 m, window
     4.5-7.5 s) with :data:`WIDE_GUARDED_MIRROR_H2` and Madsen's paddle term, read as methods.md asks
-    (:func:`_flume_check_as_methods_reads_it`); one thread, so the run is the measured one.
+    (:func:`_flume_check_as_methods_reads_it`).
     Measured 2026-12-18 (benchmarks/flume_waves.py, 58 s): mean H +4.5 %, celerity +0.97 % (the
     highest-particle gauge: +17 % per period, +34 % max − min, celerity +3.3 %); the first-order
     paddle gives the same (+4.5 %, +0.95 %), h = 1.5 dx −0.6 % / +1.75 %, and methods.md's
-    defaults −27 % / −5.3 % (the damping of docs/validation.md §3c')."""
-    import numba
-
+    defaults −27 % / −5.3 % (the damping of docs/validation.md §3c').  Its height passes by 0.5 %, so
+    its sensitivity was measured (2026-12-19, docs/flume_waves_coarse_h2_sensitivity_2026-12-19.jsonl):
+    1 and 2 threads, and C = 0.3 (1 + 1e-9) or (1 + 1e-6), give the same mean H and celerity to every
+    printed digit (+4.49 %, +0.97 %); C = 0.29 gives +4.52 % / +0.99 % — round-off moves it by far
+    less than the margin, so it runs in the normal suite (≈ 1 min)."""
     physics.update(WIDE_GUARDED_MIRROR_H2)
     gauges_x = np.arange(1.5, 3.01, 0.25)
     window = (4.5, 7.5)
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        r = run_flume(physics, 0.05, gauges_x, window, second_order=True)
-    finally:
-        numba.set_num_threads(old)
+    r = run_flume(physics, 0.05, gauges_x, window, second_order=True)
     _flume_check_as_methods_reads_it(r, gauges_x, window, record_property)
 
 
