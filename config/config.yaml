@@ -101,6 +101,7 @@ physics:
   boundary_force_coefficient_3d: 0.4   # k_MK for 3D: twice the t = 0 balance value 0.19 (0.19 leaks at coarse corners; README)
   boundary_force_depth: local     # [assumed] D = still-water depth of the fluid particle (not a potential force; "uniform": scene depth, the seed's k = gD; "wall": the boundary particle's depth)
   wall_images: none              # [methods] analytic walls: "mirror" adds the fluid's mirror images across planes and bed (issue 3 option)
+  wall_image_slip: free          # [methods] free-slip walls; "no_slip": the mirror images' reversed velocity in the laminar term (issue 3 option)
   boundary_depth_floor_ratio: 0.4 # [assumed] with "local" or "wall", D is at least this fraction of the scene depth (about H)
   boundary_model: particles       # [seed] MK boundary particles; "analytic": the same force pre-integrated along walls and bed (issue 7 speed option, docs/validation.md)
   wall_stiffening_ratio: 0.3333   # [assumed] analytic walls: below d_s = this x dx the profile grows as 1/d (3D's plain profile peaks at 0.33 dx)

@@ -251,6 +251,59 @@ def test_images_in_a_corner_equal_explicit_ghosts(physics_defaults, dim, pair_sy
     _compare(acc, drho, ref_acc[:m], ref_drho[:m])
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("pair_symmetry", [True, False])
+def test_no_slip_images_equal_explicit_ghosts_in_the_viscous_term(physics_defaults, dim, pair_symmetry):
+    """``wall_image_slip: no_slip`` in the corner of :func:`test_images_in_a_corner_equal_explicit_ghosts`
+    (the x wall moving at U): with α = 0 the acceleration is the pressure term (velocity-free) plus
+    the laminar term, so it must equal that of explicit ghosts carrying the no-slip velocity
+    v'' = 2U − v (applied once per wall of the set, Morris, Fox & Zhu 1997), while the density rate
+    must stay that of the free-slip ghosts (continuity keeps the mirror image)."""
+    rng = np.random.default_rng(11 + dim)
+    pos, vel, rho, mass = _corner_fluid(dim, rng)
+    s = _settings(physics_defaults, dim, pair_symmetry, 0.0)
+    s.wall_image_slip = "no_slip"
+    eye = np.eye(dim)
+    planes = np.array([[*np.zeros(dim), *eye[i]] for i in range(dim)])
+    u_wall = 0.25 * eye[0]
+    acc, drho = _evaluate(s, pos, vel, rho, mass, Walls(planes=planes, moving_plane_rows=(0,)), u_wall)
+    ghosts_x, free_v, no_slip_v = [], [], []
+    for mask in range(1, 1 << dim):
+        gx, gv, gn = pos.copy(), vel.copy(), vel.copy()
+        for i in range(dim):
+            if mask & (1 << i):
+                wall_u = u_wall if i == 0 else np.zeros(dim)
+                gx, gv = _mirror(gx, gv, eye[i], 0.0, u_wall if i == 0 else None)
+                gn = 2.0 * wall_u[None, :] - gn
+        ghosts_x.append(gx)
+        free_v.append(gv)
+        no_slip_v.append(gn)
+    n_img = len(ghosts_x)
+    m = pos.shape[0]
+    s_ref = copy.deepcopy(s)
+    s_ref.wall_image_slip = "free"
+    args = (np.tile(rho, n_img + 1), np.tile(mass, n_img + 1), Walls(planes=np.zeros((0, 2 * dim))))
+    acc_ns, _ = _evaluate(s_ref, np.vstack([pos, *ghosts_x]), np.vstack([vel, *no_slip_v]), *args)
+    acc_fs, drho_fs = _evaluate(s_ref, np.vstack([pos, *ghosts_x]), np.vstack([vel, *free_v]), *args)
+    _compare(acc, drho, acc_ns[:m], drho_fs[:m])
+    # and the slip condition matters: the free-slip ghosts' accelerations differ
+    assert np.abs(acc_fs[:m] - acc_ns[:m]).max() > 1e-3 * np.abs(acc_ns[:m]).max()
+
+
+def test_no_slip_needs_mirror_images(physics_defaults):
+    physics = copy.deepcopy(physics_defaults)
+    physics.update(boundary_model="analytic", wall_images="none", wall_image_slip="no_slip")
+    s = SolverSettings.from_config(physics, 2, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+    with pytest.raises(ValueError, match="wall_image_slip: no_slip needs physics.wall_images: mirror"):
+        Simulation(s, np.array([[0.1, 0.1]]), np.zeros((1, 2)), np.array([RHO0]), np.array([DX * DX]),
+                   np.zeros((0, 2)), [-1.0, -1.0], [1.0, 1.0])
+    physics.update(wall_images="mirror", wall_image_slip="sticky")
+    s = SolverSettings.from_config(physics, 2, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+    with pytest.raises(ValueError, match="allowed: free, no_slip"):
+        Simulation(s, np.array([[0.1, 0.1]]), np.zeros((1, 2)), np.array([RHO0]), np.array([DX * DX]),
+                   np.zeros((0, 2)), [-1.0, -1.0], [1.0, 1.0])
+
+
 def test_images_need_analytic_walls(physics_defaults):
     physics = copy.deepcopy(physics_defaults)
     physics.update(boundary_model="particles", wall_images="mirror")

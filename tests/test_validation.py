@@ -724,3 +724,44 @@ def test_poiseuille_profile_balances_the_body_force(physics, h_over_dx, record_p
         _report(record_property, **{f"factor_dx{dx}": float(ratio.mean())})
         np.testing.assert_allclose(ratio, factor, rtol=1e-9)
         assert np.max(np.abs(sim.acc[inner, 1])) < 1e-9 * force
+
+
+def test_stokes_first_problem_over_a_no_slip_mirror_bed(physics, record_property):
+    """Stokes' first problem, seen from the layer: fluid moving at U over a bed at rest (z = 0, an
+    analytic plane with mirror images and ``wall_image_slip: no_slip``), g = 0, no SPS, ν = 0.01 m²/s
+    so that the boundary layer grows to √(ν t) = 10 dx in t = 1 s.  Far from the layer's ends the
+    velocity must be u(z, t) = U [erf(z/(2√(ν_e t))) − erfc((2D − z)/(2√(ν_e t)))] (Stokes' solution,
+    e.g. Batchelor 1967 §4.3, with the image that keeps the free surface z = D stress-free; the
+    next images are below 1e-7 U), with ν_e the laminar operator's lattice value
+    ν × :func:`_lattice_viscous_factor` (0.963 at h = 1.3 dx, computed independently above).
+    Measured max |u − u_exact| / U: 0.19 % at t = 0.25 s (δ = 5 dx), 0.08 % at 0.5 s, 0.05 % at 1 s
+    (falling as δ/dx grows, as the operator's O((dx/δ)²) truncation should).  Tolerance 0.5 % of U,
+    2.6 × the largest of them, chosen so that the test discriminates: a bed that reverses only 80 %
+    of the velocity (20 % slip) gives 0.58 %, the continuum ν in place of ν_e 1.1 %, and a free-slip
+    bed leaves u = U (97 %)."""
+    from surfsph.sph.solver import Simulation, SolverSettings, Walls
+
+    physics.update(boundary_model="analytic", wall_images="mirror", wall_image_slip="no_slip",
+                   boundary_force_coefficient_2d=0.0, laminar_viscosity_m2_s=0.01)
+    physics["sps"]["enabled"] = False
+    dx, length, depth, u0 = 0.01, 2.0, 0.4, 0.02
+    # c0 = 10 √(2 g · 5 mm) = 3.1 m/s: Mach 0.006
+    s = SolverSettings.from_config(physics, 2, dx, depth_m=depth, fall_height_m=0.005, still_water_level_m=depth)
+    s.gravity_m_s2 = 0.0
+    pts = geometry.fill_fluid(dx, (0.0, length), depth)
+    vel = np.zeros_like(pts)
+    vel[:, 0] = u0
+    rho = np.full(len(pts), s.reference_density_kg_m3)
+    sim = Simulation(s, pts, vel, rho, rho * dx**2, np.zeros((0, 2)), [-0.5, -0.1], [length + 0.5, depth + 0.2],
+                     walls=Walls(planes=np.array([[0.0, 0.0, 0.0, 1.0]])))
+    nu_e = s.laminar_viscosity_m2_s * _lattice_viscous_factor(physics["smoothing_length_ratio"])
+    errors = {}
+    for t in (0.25, 0.5, 1.0):
+        runner.run(sim, t, progress_interval_wall_s=1e9)
+        x, z = sim.pos[:, 0], sim.pos[:, 1]
+        mid = (x > 0.8) & (x < 1.2)  # 0.8 m from either end of the layer
+        scale = 2.0 * math.sqrt(nu_e * t)
+        exact = u0 * np.array([math.erf(zz / scale) - math.erfc((2.0 * depth - zz) / scale) for zz in z[mid]])
+        errors[t] = float(np.max(np.abs(sim.vel[mid, 0] - exact)) / u0)
+    _report(record_property, **{f"max_error_over_U_t{t:g}": e for t, e in errors.items()}, steps=sim.step)
+    assert max(errors.values()) <= 0.005, errors

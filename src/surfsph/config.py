@@ -243,6 +243,9 @@ def _check_case(case_name: str, resolved: dict, schema: dict, validator) -> None
         raise ConfigError(f"case {case_name}: physics.sps.refresh_interval_steps = {sps['refresh_interval_steps']} "
                           f"needs physics.sps.enabled: true and physics.sps.coupling: lagged (got coupling "
                           f"{sps['coupling']!r}); 1 works with either")
+    if resolved["physics"]["wall_image_slip"] == "no_slip" and resolved["physics"]["wall_images"] != "mirror":
+        raise ConfigError(f"case {case_name}: physics.wall_image_slip = no_slip needs physics.wall_images: mirror "
+                          f"(got {resolved['physics']['wall_images']!r}); free works with either")
     low, high = resolved["physics"]["gradient_correction"]["support"]
     if not low < high:
         raise ConfigError(f"case {case_name}: physics.gradient_correction.support = [{low}, {high}] must be "
@@ -315,6 +318,7 @@ def format_dx(dx: float) -> str:
 # from before they existed.  At that value they are left out of every hash, so that a new option at
 # its neutral default neither reruns a finished study stage nor refuses a checkpoint of a long run.
 HASH_NEUTRAL_DEFAULTS = {("physics", "sps", "refresh_interval_steps"): 1,
+                         ("physics", "wall_image_slip"): "free",
                          ("physics", "gradient_correction", "wall_clearance_ratio"): 0.0,
                          ("physics", "shifting"): {"mode": "none", "coefficient": 2.0,
                                                    "free_surface_divergence_2d": 1.5,

@@ -367,6 +367,16 @@ properties:
         type: string
         enum: [none, mirror]
         default: none
+      wall_image_slip:
+        description: >-
+          With wall_images = mirror: "free" = the images' velocity is the mirror image of the
+          fluid's (free slip, methods.md's wall); "no_slip" = the laminar viscous term takes the
+          reversed velocity 2U - v instead (a wall at rest, or moving at U), so the wall exerts
+          laminar friction; pressure, continuity and artificial viscosity keep the free-slip image
+          and the images carry no SPS stress. An issue-3 option (docs/validation.md 3c'''').
+        type: string
+        enum: [free, no_slip]
+        default: free
       boundary_depth_floor_ratio:
         description: >-
           With boundary_force_depth = local or wall, D is at least this fraction of the scene's

@@ -29,6 +29,14 @@ of the images are left out.  A moving plane (the piston, velocity U) reflects ve
 own: v_b' = v_b − 2 ((v_b − U)·n) n.  Every wall keeps its Monaghan–Kajtar force as the guard
 against penetration (its k_MK is the user's to lower).
 
+``physics.wall_image_slip: no_slip`` (an option; free slip is methods.md's wall) gives the images
+the no-slip velocity in the viscous term only, v_b'' = 2U − v_b (the reversed image velocity of
+Morris, Fox & Zhu 1997's no-slip boundary, whose velocity is zero, or U, on the wall plane halfway
+between b and its image): the laminar term then sees a wall at rest (at U) and removes momentum,
+while the pressure, density-rate and artificial-viscosity terms keep the free-slip image above.
+Across a set T of orthogonal walls the reversal is applied once per wall.  The SPS stress of the
+images is still left out, so the wall friction is laminar only.
+
 The pair sums of a particle near planar walls are then the sums of the same fluid continued
 through them (tests/test_mirror.py: equal to explicit ghost particles to round-off when the image
 pressure is p_b); with p_b' = p_b the fluid and its images form a mirror-symmetric SPH system, so
@@ -46,12 +54,15 @@ from .forces import _bed_facet, _by_colour
 
 #: physics.wall_images
 WALL_IMAGE_MODES = ("none", "mirror")
+#: physics.wall_image_slip
+WALL_IMAGE_SLIPS = ("free", "no_slip")
 
 
 @njit(cache=True, inline="always")
-def _image_pair(xa, ya, za, ua, va, wa, xi, yi, zi, ui, vi, wi, h, support2, eta2, grad_scale, visc4, use_av,
-                alpha, ca, cb, rho_a, rho_b, pa_term, pb_image_term):
-    """Pair terms of fluid a with an image at (xi, yi, zi) moving at (ui, vi, wi).
+def _image_pair(xa, ya, za, ua, va, wa, xi, yi, zi, ui, vi, wi, uv, vv, wv, h, support2, eta2, grad_scale, visc4,
+                use_av, alpha, ca, cb, rho_a, rho_b, pa_term, pb_image_term):
+    """Pair terms of fluid a with an image at (xi, yi, zi) moving at (ui, vi, wi) in the pressure,
+    continuity and AV terms and at (uv, vv, wv) in the laminar term (the same for free slip).
 
     Returns (inside the support?, F_a per unit m_b, v_ai·∇_a W_ai, μ_ai, ∇_a W_ai, the viscous
     factor, the AV term, v_ai)."""
@@ -80,9 +91,9 @@ def _image_pair(xa, ya, za, ua, va, wa, xi, yi, zi, ui, vi, wi, h, support2, eta
     if use_av and v_dot_r < 0.0:
         av = alpha * (ca + cb) * mu * inv_rho_sum
     p_term = pa_term + pb_image_term + av
-    fx = visc * vx - p_term * gx
-    fy = visc * vy - p_term * gy
-    fz = visc * vz - p_term * gz
+    fx = visc * (ua - uv) - p_term * gx
+    fy = visc * (va - vv) - p_term * gy
+    fz = visc * (wa - wv) - p_term * gz
     return True, fx, fy, fz, vx * gx + vy * gy + vz * gz, mu, gx, gy, gz, visc, av, vx, vy, vz
 
 
@@ -95,8 +106,8 @@ MAX_PAIR_WALLS = 6
 @njit(cache=True, parallel=True)
 def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index,
                   block_start, symmetric, plane_frames, has_bed, particle_walls, smoothing_length, normalisation,
-                  reference_density, image_gravity, laminar_viscosity, artificial_viscosity_alpha, acceleration,
-                  density_rate, max_mu):
+                  reference_density, image_gravity, laminar_viscosity, artificial_viscosity_alpha, no_slip,
+                  acceleration, density_rate, max_mu):
     dim = pos.shape[1]
     zi = dim - 1
     h = smoothing_length
@@ -239,6 +250,10 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                         if not ok_set:
                             continue
                         xi, yi, zi_, ui, vi, wi = xb, yb, zb_, ub, vb, wb
+                        # no slip: the viscous term's image velocities of b (for a) and of a (for b),
+                        # v -> 2U - v across each wall of the set, U = (U·n) n
+                        uvb, vvb, wvb = ub, vb, wb
+                        uva, vva, wva = ua, va, wa
                         hyd_b = 0.0
                         hyd_a = 0.0
                         for i in range(m):
@@ -252,12 +267,19 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                                 ui -= vn2 * nx
                                 vi -= vn2 * ny
                                 wi -= vn2 * nz
+                                if no_slip:
+                                    u2 = 2.0 * wall[i, 3]
+                                    uvb, vvb, wvb = u2 * nx - uvb, u2 * ny - vvb, u2 * nz - wvb
+                                    uva, vva, wva = u2 * nx - uva, u2 * ny - vva, u2 * nz - wva
                                 hyd_b += wall[i, 5] * nz
                                 hyd_a += wall[i, 4] * nz
+                        if not no_slip:
+                            uvb, vvb, wvb = ui, vi, wi
                         pb_image = pb + hydro * hyd_b / (rho_b * rho_b)
                         inside, fx, fy, fz, vdg, mu, gx, gy, gz, visc, av, vx, vy, vz = _image_pair(
-                            xa, ya, za, ua, va, wa, xi, yi, zi_, ui, vi, wi, h, support2, eta2, grad_scale, visc4,
-                            use_av, artificial_viscosity_alpha, ca, cb, rho_a, rho_b, pa, pb_image)
+                            xa, ya, za, ua, va, wa, xi, yi, zi_, ui, vi, wi, uvb, vvb, wvb, h, support2, eta2,
+                            grad_scale, visc4, use_av, artificial_viscosity_alpha, ca, cb, rho_a, rho_b, pa,
+                            pb_image)
                         if not inside:
                             continue
                         ax += m_b * fx
@@ -270,15 +292,24 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                             # b with a's image: the reflection L of a's terms (L = the product of the
                             # set's reflections I − 2 n nᵀ), with a's image pressure
                             p_term_b = pb + pa + hydro * hyd_a / (rho_a * rho_a) + av
-                            ex = visc * vx - p_term_b * gx
-                            ey = visc * vy - p_term_b * gy
-                            ez = visc * vz - p_term_b * gz
+                            if no_slip:  # the viscous part is b's own, v_b − v_a'' (not a reflection)
+                                ex = -p_term_b * gx
+                                ey = -p_term_b * gy
+                                ez = -p_term_b * gz
+                            else:
+                                ex = visc * vx - p_term_b * gx
+                                ey = visc * vy - p_term_b * gy
+                                ez = visc * vz - p_term_b * gz
                             for i in range(m):
                                 if mask & (1 << i):
                                     en = ex * wall[i, 0] + ey * wall[i, 1] + ez * wall[i, 2]
                                     ex -= 2.0 * en * wall[i, 0]
                                     ey -= 2.0 * en * wall[i, 1]
                                     ez -= 2.0 * en * wall[i, 2]
+                            if no_slip:
+                                ex -= visc * (ub - uva)
+                                ey -= visc * (vb - vva)
+                                ez -= visc * (wb - wva)
                             acceleration[b, 0] -= m_a * ex
                             if dim == 3:
                                 acceleration[b, 1] -= m_a * ey
@@ -324,13 +355,14 @@ def _as_float64(column):
 def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index, block_start,
                          symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
                          smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
-                         artificial_viscosity_alpha, acceleration, density_rate, max_mu, work=None):
+                         artificial_viscosity_alpha, acceleration, density_rate, max_mu, work=None, no_slip=False):
     """Add the wall images' pair terms (module docstring) to ``acceleration``, ``density_rate`` and
     ``max_mu`` (after forces.interactions, whose neighbour list and blocks this pass reuses).
 
     ``planes``: wall planes (point, unit normal into the fluid); ``plane_normal_speed[p]``: U·n of
     plane p (the piston; 0 for fixed walls); the bed height field takes images when it has more
     than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror).
+    ``no_slip``: the laminar term takes the no-slip image velocity 2U − v_b (module docstring).
     ``work``: an optional (n, n_planes + 3) float64 buffer for the per-particle
     plane distances and bed facets (allocated here when absent or of another shape).
     Returns the buffer used, for the caller to pass back as ``work`` on the next evaluation."""
@@ -355,7 +387,7 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
             _as_float64(p_over_rho2), _as_float64(sound_speed),
             nbr_start, nbr_index, block_start, bool(symmetric), plane_frames, bool(bed_heights.shape[0] > 1),
             particle_walls, float(smoothing_length), float(normalisation), float(reference_density),
-            float(image_gravity), float(laminar_viscosity), float(artificial_viscosity_alpha), acceleration,
-            density_rate, max_mu)
+            float(image_gravity), float(laminar_viscosity), float(artificial_viscosity_alpha), bool(no_slip),
+            acceleration, density_rate, max_mu)
     _by_colour(_image_blocks, args)
     return particle_walls

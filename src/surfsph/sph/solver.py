@@ -97,6 +97,7 @@ class SolverSettings:
     gradient_correction_measure: str = "eigenvalue"
     gradient_correction_wall_clearance_m: float = 0.0
     wall_images: str = "none"
+    wall_image_slip: str = "free"
     shifting_mode: str = "none"
     shifting_coefficient: float = 2.0
     shifting_free_surface_divergence: float = 1.5
@@ -149,6 +150,7 @@ class SolverSettings:
             gradient_correction_measure=str(kgc.get("measure", "eigenvalue")),
             gradient_correction_wall_clearance_m=float(kgc.get("wall_clearance_ratio", 0.0)) * 2.0 * h,
             wall_images=str(physics.get("wall_images", "none")),
+            wall_image_slip=str(physics.get("wall_image_slip", "free")),
             shifting_mode=str(shift.get("mode", "none")),
             shifting_coefficient=float(shift.get("coefficient", 2.0)),
             shifting_free_surface_divergence=float(shift.get(f"free_surface_divergence_{dim}d",
@@ -255,6 +257,12 @@ class Simulation:
         if s.wall_images == "mirror" and not self.analytic_walls:
             raise ValueError("physics.wall_images: mirror needs physics.boundary_model: analytic "
                              f"(got {s.boundary_model!r}): the images are taken across analytic walls")
+        if s.wall_image_slip not in mirror.WALL_IMAGE_SLIPS:
+            raise ValueError(f"physics.wall_image_slip is {s.wall_image_slip!r}; allowed: "
+                             + ", ".join(mirror.WALL_IMAGE_SLIPS))
+        if s.wall_image_slip == "no_slip" and s.wall_images != "mirror":
+            raise ValueError("physics.wall_image_slip: no_slip needs physics.wall_images: mirror "
+                             f"(got {s.wall_images!r}): the no-slip velocity is the images'")
         self._mirror_work = None  # the mirror pass's per-particle wall frames (_add_wall_images)
         if not 1 <= s.sps_refresh_interval_steps <= 100:
             raise ValueError(f"physics.sps.refresh_interval_steps is {s.sps_refresh_interval_steps!r}; allowed: "
@@ -526,7 +534,7 @@ class Simulation:
             self.ff_index, self.ff_blocks, s.pair_symmetry, planes, normal_speed, w.bed_heights, w.bed_origin_x,
             w.bed_origin_y, w.bed_spacing, h, kernels.wendland_normalisation(h, s.dim), s.reference_density_kg_m3,
             s.gravity_m_s2, s.laminar_viscosity_m2_s, s.artificial_viscosity_alpha, self.acc, self.drho,
-            self.max_mu, work=self._mirror_work)
+            self.max_mu, work=self._mirror_work, no_slip=s.wall_image_slip == "no_slip")
 
     def _add_gradient_correction(self, pos, vel, rho, moments_ready: bool = False) -> None:
         """Kernel gradient correction of the pressure and continuity terms (correction.py), added
