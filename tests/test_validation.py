@@ -412,7 +412,7 @@ def test_dambreak_front_with_wide_guarded_mirror_walls_h2(physics, make_dambreak
 def test_dambreak_front_converges_with_wide_guarded_mirror_walls_h2(physics, make_dambreak, reference_dir,
                                                                      record_property):
     """The front of :func:`test_dambreak_front_with_wide_guarded_mirror_walls_h2` at a/dx = 20, 40
-    and 80 (≈ 3.5 min on one thread): the change of Z(T) between successive resolutions (max over
+    and 80 (144 s on one thread): the change of Z(T) between successive resolutions (max over
     T ≤ 2.5) must shrink when a/dx doubles — the front converges, so its numerical error falls with
     resolution even though its distance from Martin & Moyce grows towards the free-slip model's
     own bias (measured: changes 0.046 then 0.021; max |ΔZ| against the data 0.102 / 0.125 / 0.138;
@@ -736,7 +736,7 @@ def test_stokes_first_problem_over_a_no_slip_mirror_bed(physics, record_property
     analytic plane with mirror images and ``wall_image_slip: no_slip``), g = 0, no SPS, ν = 0.01 m²/s
     so that the boundary layer grows to √(ν t) = 10 dx in t = 1 s.  Far from the layer's ends the
     velocity must be u(z, t) = U [erf(z/(2√(ν_e t))) − erfc((2D − z)/(2√(ν_e t)))] (Stokes' solution,
-    e.g. Batchelor 1967 §4.3, with the image that keeps the free surface z = D stress-free; the
+    e.g. Batchelor 1967 ch. 4, with the image that keeps the free surface z = D stress-free; the
     next images are below 1e-7 U), with ν_e the laminar operator's lattice value
     ν × :func:`_lattice_viscous_factor` (0.963 at h = 1.3 dx, computed independently above).
     Measured max |u − u_exact| / U: 0.19 % at t = 0.25 s (δ = 5 dx), 0.08 % at 0.5 s, 0.05 % at 1 s
