@@ -292,21 +292,20 @@ def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_spe
                             # b with a's image: the reflection L of a's terms (L = the product of the
                             # set's reflections I − 2 n nᵀ), with a's image pressure
                             p_term_b = pb + pa + hydro * hyd_a / (rho_a * rho_a) + av
-                            if no_slip:  # the viscous part is b's own, v_b − v_a'' (not a reflection)
-                                ex = -p_term_b * gx
-                                ey = -p_term_b * gy
-                                ez = -p_term_b * gz
-                            else:
-                                ex = visc * vx - p_term_b * gx
-                                ey = visc * vy - p_term_b * gy
-                                ez = visc * vz - p_term_b * gz
+                            ex = -p_term_b * gx
+                            ey = -p_term_b * gy
+                            ez = -p_term_b * gz
+                            if not no_slip:  # free slip: the viscous part is reflected with the rest
+                                ex += visc * vx
+                                ey += visc * vy
+                                ez += visc * vz
                             for i in range(m):
                                 if mask & (1 << i):
                                     en = ex * wall[i, 0] + ey * wall[i, 1] + ez * wall[i, 2]
                                     ex -= 2.0 * en * wall[i, 0]
                                     ey -= 2.0 * en * wall[i, 1]
                                     ez -= 2.0 * en * wall[i, 2]
-                            if no_slip:
+                            if no_slip:  # b's own viscous part, v_b − v_a'' (not a reflection)
                                 ex -= visc * (ub - uva)
                                 ey -= visc * (vb - vva)
                                 ez -= visc * (wb - wva)
