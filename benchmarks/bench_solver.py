@@ -22,7 +22,8 @@ and each phase on its own:
   forces            pack_state + interactions, split into fluid–fluid and fluid–boundary (the
                     interactions run once with the boundary lists emptied);
   sps               the SPS pre-pass (0 when lagged: it is inside the forces);
-  wall_images       (mirror walls) the image pass on its own, taken out of forces_fluid_boundary;
+  wall_images       (mirror walls) the images' share of the force pass (with them less without;
+                    they are summed in the fluid pair loop), taken out of forces_fluid_boundary;
   integration       predictor + corrector; other = the rest of the measured step (checks, dt, moving
                     boundary, Shepard filter every 20 steps);
   probes            (scenes) one sample of the configured probe layout (sim.sample_now), reported
@@ -206,8 +207,8 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         reps = max(2, steps // 2)
         lagged = s.sps_coupling == "lagged"
 
-        def forces_pass(boundary=True):
-            sim.force_pass(sim.pos, sim.vel, sim.rho, include_boundaries=boundary)
+        def forces_pass(boundary=True, images=True):
+            sim.force_pass(sim.pos, sim.vel, sim.rho, include_boundaries=boundary, include_images=images)
 
         pos, vel, rho = sim.pos.copy(), sim.vel.copy(), sim.rho.copy()
 
@@ -220,7 +221,8 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         t_forces = _timed(forces_pass, reps)
         t_ff = _timed(lambda: forces_pass(False), reps)
         mirror = s.wall_images == "mirror"
-        t_img = _timed(lambda: sim._add_wall_images(sim.pos, sim.vel, sim.rho), reps) if mirror else 0.0
+        # the images ride on the fluid pair loop: their share is the force pass with them less without
+        t_img = max(t_forces - _timed(lambda: forces_pass(images=False), reps), 0.0) if mirror else 0.0
         t_int = _timed(integration, reps)
         evaluations = 2 if s.integrator == "predictor_corrector" else 1
         phases = {"neighbour_build": t_rebuild / s.neighbour_rebuild_interval_steps,

@@ -25,6 +25,13 @@ def _report(record_property, **values):
 
 
 # --------------------------------------------------------------------------- (a) hydrostatic tank
+#: the floor-gap criterion's column width [dx].  With dx-wide columns an intact bottom layer read as a
+#: gap: in the 2D mirror-wall tank (exact lattice start) its particles at x = 0.6198 and 0.6400 m,
+#: both 0.52 dx above the floor, left the column [0.62, 0.64) m to a second-layer particle at 1.45 dx
+#: (t = 1.34 s); two dx wide, a column misses the bottom layer only where the layer has a hole.
+FLOOR_COLUMN_WIDTH_DX = 2
+
+
 def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settling_s=0.5, dim=2,
                     width_m=1.0, depth_m=0.5):
     """Run the tank (2D: width_m × depth_m; 3D: a width_m × width_m box) and collect the diagnostics
@@ -74,9 +81,12 @@ def run_hydrostatic(physics, make_tank, t_end=1.5, average_s=0.2, dx=0.02, settl
         np.add.at(count, b[ok], 1)
         ph = 1000.0 * G * (D - z[ok])
         rel_all.append((p[ok] - ph) / ph)
-        cols = np.floor(x[inner] / dx).astype(int)
+        # columns FLOOR_COLUMN_WIDTH_DX dx wide: a dx-wide column holds no bottom-layer particle
+        # wherever that layer's spacing exceeds dx, and then reports the second layer (1.45 dx)
+        width = FLOOR_COLUMN_WIDTH_DX * dx
+        cols = np.floor(x[inner] / width).astype(int)
         if dim == 3:  # one column per (x, y) cell
-            cols = cols * (int(W / dx) + 2) + np.floor(pos[inner, 1] / dx).astype(int)
+            cols = cols * (int(W / width) + 2) + np.floor(pos[inner, 1] / width).astype(int)
         top = np.full(cols.max() + 1, -np.inf)
         np.maximum.at(top, cols, z[inner])
         bottom = np.full(cols.max() + 1, np.inf)
@@ -119,7 +129,7 @@ def test_hydrostatic_tank(physics, make_tank, record_property):
     Criteria (methods.md §4 and §13, not widened): interior pressure, averaged over the last 0.2 s and
     over the particles of each 0.05 m depth bin (0.2 < x < 0.8, 0.1 < z < 0.4), within 2 % of
     ρ0 g (SWL − z̄); no particle ever below the bed; no gap larger than dx/2 at the floor (lowest
-    particle of every interior column within dx of the floor); |surface drop| < 0.5 dx; mass exactly
+    particle of every interior column, 2 dx wide, within dx of the floor); |surface drop| < 0.5 dx; mass exactly
     conserved.  Σm/ρ drift reported.  Kinetic-energy decay is tested separately below: the seed's
     scheme (no artificial viscosity, no density diffusion) has no dissipation of acoustic noise.
     """

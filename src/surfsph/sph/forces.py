@@ -20,7 +20,9 @@ import math
 import numpy as np
 from numba import get_num_threads, njit, prange
 
+from .integrate import _bed_facet  # noqa: F401 (used here; correction and shifting import it from here)
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
+from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, wall_candidates
 
 # indices into the 6-component symmetric tensor storage (n, 6)
 XX, XY, XZ, YY, YZ, ZZ = 0, 1, 2, 3, 4, 5
@@ -406,31 +408,6 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
 
 
 @njit(cache=True, inline="always")
-def _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing):
-    """Bed height z_b and slopes (∂_x z_b, ∂_y z_b) under (xa, ya), bilinear on the bed's grid."""
-    nbx, nby = bed_heights.shape
-    gx = (xa - bed_origin_x) / bed_spacing
-    ix = min(max(int(math.floor(gx)), 0), nbx - 2)
-    tx = min(max(gx - ix, 0.0), 1.0)
-    if nby > 1:
-        gy = (ya - bed_origin_y) / bed_spacing
-        iy = min(max(int(math.floor(gy)), 0), nby - 2)
-        ty = min(max(gy - iy, 0.0), 1.0)
-        z00 = bed_heights[ix, iy]
-        z10 = bed_heights[ix + 1, iy]
-        z01 = bed_heights[ix, iy + 1]
-        z11 = bed_heights[ix + 1, iy + 1]
-        zb = (z00 * (1.0 - tx) + z10 * tx) * (1.0 - ty) + (z01 * (1.0 - tx) + z11 * tx) * ty
-        sx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) / bed_spacing
-        sy = ((z01 - z00) * (1.0 - tx) + (z11 - z10) * tx) / bed_spacing
-    else:
-        zb = bed_heights[ix, 0] * (1.0 - tx) + bed_heights[ix + 1, 0] * tx
-        sx = (bed_heights[ix + 1, 0] - bed_heights[ix, 0]) / bed_spacing
-        sy = 0.0
-    return zb, sx, sy
-
-
-@njit(cache=True, inline="always")
 def _plane_distance(xa, ya, za, planes, p, dim):
     """Distance of (xa, ya, za) from plane p (point, unit normal into the fluid) and the normal."""
     if dim == 3:
@@ -537,7 +514,8 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                         stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
                         delta_sph_coefficient, gravity, boundary_scale, boundary_uniform_depth,
                         still_water_level, boundary_depth_floor, boundary_depth_at_wall, wall_potential_table,
-                        cell_column, cell_origin, cell_size, acceleration, density_rate, max_mu, strain_out):
+                        cell_column, cell_origin, cell_size, images, image_frame, image_planes, image_has_bed,
+                        image_hydro, image_no_slip, acceleration, density_rate, max_mu, strain_out):
     """The pair sums of :func:`interactions` for the blocks of one colour (0 even, 1 odd).
 
     Every record value is read into a float64 (``float(...)``): a single-precision record is
@@ -562,7 +540,15 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
     n_blocks = block_start.size - 1
     n_jb = (n_blocks - colour + 1) // 2
     n_parts = min(n_threads, max(n_jb, 1))
+    support = 2.0 * h
+    n_image_planes = image_planes.shape[0]
+    image_constants = (h, support, support2, eta2, grad_scale, visc4, use_av, artificial_viscosity_alpha,
+                       image_hydro, image_no_slip)
     for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
+        # the mirror images' scratch: a pair's walls, which of them are orthogonal, a's candidate planes
+        wall = np.empty((MAX_PAIR_WALLS, 6))
+        ortho = np.empty((MAX_PAIR_WALLS, MAX_PAIR_WALLS), dtype=np.bool_)
+        cand = np.empty(max(n_image_planes, 1), dtype=np.int64)
         for jb in range(part, n_jb, n_parts):
             blk = 2 * jb + colour
             for a in range(block_start[blk], block_start[blk + 1]):
@@ -596,6 +582,21 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                 drho = 0.0
                 mu_max = 0.0
                 sxx = syy = szz = sxy = sxz = syz = 0.0
+                near = False
+                n_cand = 0
+                if images:
+                    near, n_cand = wall_candidates(a, image_frame, n_image_planes, image_has_bed, support, cand)
+                    state_a = (ua, va, wa, rho_a, m_a, pa_term, c_a)
+                    bed_a = (image_frame[a, F_HEIGHT], image_frame[a, F_SX], image_frame[a, F_SY])
+                    if near:  # a's self-image (r = 0; b = a)
+                        iax, iay, iaz, idr, imu = pair_images(
+                            a, a, 0.0, 0.0, 0.0, state_a, state_a, bed_a, image_frame, cand, n_cand, image_has_bed,
+                            image_planes, wall, ortho, image_constants, False, acceleration, density_rate, max_mu)
+                        ax += iax
+                        ay += iay
+                        az += iaz
+                        drho += idr
+                        mu_max = max(mu_max, imu)
                 for k in range(nbr_start[a], nbr_start[a + 1]):
                     b = nbr_index[k]
                     rx = xa - float(record[b, R_X])
@@ -673,6 +674,18 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                         density_rate[b] += db
                         if gather_grad:
                             _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
+                    if near:  # b's images across the walls a and b both face (mirror.pair_images)
+                        state_b = (float(record[b, R_U]), float(record[b, R_V]), float(record[b, R_W]), rho_b,
+                                   m_b, float(record[b, R_P]), float(record[b, R_C]))
+                        iax, iay, iaz, idr, imu = pair_images(
+                            a, b, rx, ry, rz, state_a, state_b, bed_a, image_frame, cand, n_cand, image_has_bed,
+                            image_planes, wall, ortho, image_constants, symmetric, acceleration, density_rate,
+                            max_mu)
+                        ax += iax
+                        ay += iay
+                        az += iaz
+                        drho += idr
+                        mu_max = max(mu_max, imu)
                 if cell_relative:  # the walls need the absolute position
                     xa += ox + cxa * cell_size
                     ya += oy + cya * cell_size
@@ -740,6 +753,19 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                     _add_strain_sum(strain_out, a, sxx, sxy, sxz, syy, syz, szz)
 
 
+_NO_IMAGE_FRAME = np.zeros((1, F_PLANES))
+_NO_IMAGE_PLANES = np.zeros((0, 5))
+
+
+def _image_args(images, reference_density):
+    """The kernel's image arguments (images?, frame, plane_frames, has_bed, 2 ρ0 g_i, no_slip)."""
+    if images is None:
+        return False, _NO_IMAGE_FRAME, _NO_IMAGE_PLANES, False, 0.0, False
+    frame, plane_frames, has_bed, image_gravity, no_slip = images
+    return (True, frame, plane_frames, bool(has_bed), 2.0 * float(reference_density) * float(image_gravity),
+            bool(no_slip))
+
+
 def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
                  fixed_boundary_positions, fixed_start, fixed_index,
                  moving_boundary_positions, moving_start, moving_index,
@@ -751,7 +777,7 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
                  still_water_level, boundary_depth_floor,
                  acceleration, density_rate, max_mu, stress_over_rho2_out, eddy_viscosity_out,
                  cell_column=-1, cell_origin=None, cell_size=1.0, boundary_depth_at_wall=False,
-                 wall_potential_table=None):
+                 wall_potential_table=None, images=None):
     """Momentum and continuity for every fluid particle (methods.md §3-4), one pass over the pairs.
 
     dρ_a/dt = Σ_b m_b v_ab·∇_a W_ab  [+ δ-SPH: 2δ h c0 Σ_b V_b (ρ_b − ρ_a − ρ^H_ab)(r_ba·∇_a W_ab)/(r² + η²)]
@@ -780,6 +806,9 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     this state (formula of :func:`sps_stress`) for the *next* evaluation (one neighbour pass fewer).
     ``cell_column``, ``cell_origin``, ``cell_size``: the single-precision record's cell-relative
     positions (:func:`pack_state`; −1 = absolute positions).
+    ``images``: None, or the mirror images across the walls (mirror.py) as (frame, plane_frames,
+    has_bed, image_gravity, no_slip), frame and plane_frames from :func:`mirror.image_frames`: their
+    pair terms are summed in the same pair loop (b's row read once for both).
     Also returns ``max_mu``: max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) over the pairs listed under a (a
     half list lists each pair once, so the maximum over particles is the maximum over all pairs,
     which is all the time step needs).
@@ -798,7 +827,7 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
             still_water_level, boundary_depth_floor, bool(boundary_depth_at_wall),
             np.zeros(1) if wall_potential_table is None else wall_potential_table, cell_column,
             np.zeros(dim) if cell_origin is None else np.asarray(cell_origin, dtype=np.float64), float(cell_size),
-            acceleration, density_rate, max_mu, stress_over_rho2_out)
+            *_image_args(images, reference_density), acceleration, density_rate, max_mu, stress_over_rho2_out)
     _by_colour(_interaction_blocks, args)
     if gather_grad:
         _finish_sps_rows(stress_over_rho2_out, record[:, R_RHO], dim, cs_delta2, ci_delta2, eddy_viscosity_out)
@@ -865,11 +894,18 @@ def _row_norms(arr):
     return out
 
 
+def max_row_norm(arr) -> float:
+    """max_i |arr_i| over the rows (0 for no rows)."""
+    return float(_row_norms(arr).max()) if arr.shape[0] else 0.0
+
+
 def time_step(acceleration, max_mu, densities, eddy_viscosity, smoothing_length, reference_density,
-              reference_sound_speed, gamma, laminar_viscosity, cfl_factor):
-    """Δt = C · min(√(h/max|f|), h/(c_max + max μ), 0.125 h²/(ν0 + max ν_t)) (methods.md §7)."""
+              reference_sound_speed, gamma, laminar_viscosity, cfl_factor, acceleration_max=None):
+    """Δt = C · min(√(h/max|f|), h/(c_max + max μ), 0.125 h²/(ν0 + max ν_t)) (methods.md §7).
+
+    ``acceleration_max``: max|f| when the caller has it already (:func:`max_row_norm`)."""
     h = smoothing_length
-    fmax = float(_row_norms(acceleration).max()) if acceleration.shape[0] else 0.0
+    fmax = max_row_norm(acceleration) if acceleration_max is None else float(acceleration_max)
     dt_force = math.sqrt(h / fmax) if fmax > 0.0 else math.inf
     rho_max = float(densities.max()) if densities.size else reference_density
     c_max = reference_sound_speed * (rho_max / reference_density) ** (0.5 * (gamma - 1.0))

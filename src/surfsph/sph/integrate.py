@@ -91,6 +91,31 @@ def bed_height(x, y, bed_heights, bed_origin_x, bed_origin_y, bed_spacing):
             + (bed_heights[ix, iy + 1] * (1.0 - tx) + bed_heights[ix + 1, iy + 1] * tx) * ty)
 
 
+@njit(cache=True, inline="always")
+def _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing):
+    """Bed height z_b and slopes (∂_x z_b, ∂_y z_b) under (xa, ya), bilinear on the bed's grid."""
+    nbx, nby = bed_heights.shape
+    gx = (xa - bed_origin_x) / bed_spacing
+    ix = min(max(int(math.floor(gx)), 0), nbx - 2)
+    tx = min(max(gx - ix, 0.0), 1.0)
+    if nby > 1:
+        gy = (ya - bed_origin_y) / bed_spacing
+        iy = min(max(int(math.floor(gy)), 0), nby - 2)
+        ty = min(max(gy - iy, 0.0), 1.0)
+        z00 = bed_heights[ix, iy]
+        z10 = bed_heights[ix + 1, iy]
+        z01 = bed_heights[ix, iy + 1]
+        z11 = bed_heights[ix + 1, iy + 1]
+        zb = (z00 * (1.0 - tx) + z10 * tx) * (1.0 - ty) + (z01 * (1.0 - tx) + z11 * tx) * ty
+        sx = ((z10 - z00) * (1.0 - ty) + (z11 - z01) * ty) / bed_spacing
+        sy = ((z01 - z00) * (1.0 - tx) + (z11 - z10) * tx) / bed_spacing
+    else:
+        zb = bed_heights[ix, 0] * (1.0 - tx) + bed_heights[ix + 1, 0] * tx
+        sx = (bed_heights[ix + 1, 0] - bed_heights[ix, 0]) / bed_spacing
+        sy = 0.0
+    return zb, sx, sy
+
+
 @njit(cache=True, parallel=True)
 def check_particles(pos, vel, rho, rho_min, rho_max, box_lower, box_upper, planes, tolerance,
                     bed_heights, bed_origin_x, bed_origin_y, bed_spacing, codes):

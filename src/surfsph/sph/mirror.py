@@ -37,6 +37,15 @@ while the pressure, density-rate and artificial-viscosity terms keep the free-sl
 Across a set T of orthogonal walls the reversal is applied once per wall.  The SPS stress of the
 images is still left out, so the wall friction is laminar only.
 
+The image terms ride on the fluid pair loop of forces.interactions (one neighbour pass for fluid
+and images: b's row is read once for both, issue 7's fused passes): for a pair (a, b) inside the
+support the image geometry follows from the pair's separation r = x_a − x_b, the vector from b's
+image to a being r + 2 Σ_T d_b,p n_p; on the bed the pair's plane is the mean of the two tangent
+planes at the midpoint, so d_a + d_b = (H_a + H_b + ½ (s_a − s_b)·r_h)/√(1 + |s̄|²) and
+d_a − d_b = n·r, with H the height above the particle's own bed facet, s its slopes and s̄ their
+mean.  An image is never nearer to a than b is (d_a, d_b > 0), so pairs outside the support have
+none.
+
 The pair sums of a particle near planar walls are then the sums of the same fluid continued
 through them (tests/test_mirror.py: equal to explicit ghost particles to round-off when the image
 pressure is p_b); with p_b' = p_b the fluid and its images form a mirror-symmetric SPH system, so
@@ -50,25 +59,33 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .forces import _bed_facet, _by_colour
+from .integrate import _bed_facet
 
 #: physics.wall_images
 WALL_IMAGE_MODES = ("none", "mirror")
 #: physics.wall_image_slip
 WALL_IMAGE_SLIPS = ("free", "no_slip")
 
+#: planes closer than this to orthogonal (|n_p·n_q|) take the double (and triple) images of a corner
+ORTHOGONAL_TOLERANCE = 1e-6
+#: at most this many walls within the support of one pair (a box corner has three, plus the bed)
+MAX_PAIR_WALLS = 6
+# wall_candidates and pair_images are inlined into forces._interaction_blocks, whose Numba cache
+# is keyed on forces.py alone: after editing them, touch forces.py (or clear __pycache__).
+
+#: columns of the per-particle wall frame (:func:`image_frames`): height above the own bed facet
+#: H = z − z_b [m], the facet's slopes ∂_x z_b, ∂_y z_b, then the signed distance to every plane [m]
+F_HEIGHT, F_SX, F_SY, F_PLANES = 0, 1, 2, 3
+
 
 @njit(cache=True, inline="always")
-def _image_pair(xa, ya, za, ua, va, wa, xi, yi, zi, ui, vi, wi, uv, vv, wv, h, support2, eta2, grad_scale, visc4,
+def _image_pair(rx, ry, rz, ua, va, wa, ui, vi, wi, uv, vv, wv, h, support2, eta2, grad_scale, visc4,
                 use_av, alpha, ca, cb, rho_a, rho_b, pa_term, pb_image_term):
-    """Pair terms of fluid a with an image at (xi, yi, zi) moving at (ui, vi, wi) in the pressure,
+    """Pair terms of fluid a with an image at x_a − r moving at (ui, vi, wi) in the pressure,
     continuity and AV terms and at (uv, vv, wv) in the laminar term (the same for free slip).
 
     Returns (inside the support?, F_a per unit m_b, v_ai·∇_a W_ai, μ_ai, ∇_a W_ai, the viscous
     factor, the AV term, v_ai)."""
-    rx = xa - xi
-    ry = ya - yi
-    rz = za - zi
     r2 = rx * rx + ry * ry + rz * rz
     if r2 >= support2:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -97,238 +114,182 @@ def _image_pair(xa, ya, za, ua, va, wa, xi, yi, zi, ui, vi, wi, uv, vv, wv, h, s
     return True, fx, fy, fz, vx * gx + vy * gy + vz * gz, mu, gx, gy, gz, visc, av, vx, vy, vz
 
 
-#: planes closer than this to orthogonal (|n_p·n_q|) take the double (and triple) images of a corner
-ORTHOGONAL_TOLERANCE = 1e-6
-#: at most this many walls within the support of one pair (a box corner has three, plus the bed)
-MAX_PAIR_WALLS = 6
+@njit(cache=True, inline="always")
+def wall_candidates(a, frame, n_planes, has_bed, support, cand):
+    """Is any wall within the support of fluid particle a (an image pair needs d_a + d_b < 2h)?
+    Also lists in ``cand`` the planes that can take an image of one of a's pairs (0 < d_a < 2h),
+    so that the pair loop visits only those.  Returns (near, number of listed planes)."""
+    near = False
+    n_cand = 0
+    for p in range(n_planes):
+        d_a = frame[a, F_PLANES + p]
+        if d_a < support:
+            near = True
+            if d_a > 0.0:
+                cand[n_cand] = p
+                n_cand += 1
+    if has_bed and not near:
+        sx = frame[a, F_SX]
+        sy = frame[a, F_SY]
+        near = frame[a, F_HEIGHT] / math.sqrt(1.0 + sx * sx + sy * sy) < support
+    return near, n_cand
 
 
-@njit(cache=True, parallel=True)
-def _image_blocks(colour, n_threads, pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index,
-                  block_start, symmetric, plane_frames, has_bed, particle_walls, smoothing_length, normalisation,
-                  reference_density, image_gravity, laminar_viscosity, artificial_viscosity_alpha, no_slip,
-                  acceleration, density_rate, max_mu):
-    dim = pos.shape[1]
+@njit(cache=True, inline="always")
+def pair_images(a, b, rx, ry, rz, state_a, state_b, bed_a, frame, cand, n_cand, has_bed, plane_frames, wall,
+                ortho, constants, write_b, acceleration, density_rate, max_mu):
+    """The image terms of the pair (a, b), r = x_a − x_b inside the support (b = a, r = 0: a's
+    self-image), for a with its candidate planes ``cand[:n_cand]`` (:func:`wall_candidates`).
+
+    ``state_a``, ``state_b``: (u, v, w, ρ, m, P/ρ², c) of a and b; ``bed_a``: a's (H, ∂_x z_b, ∂_y z_b)
+    (frame columns, held in registers across a's pairs); ``constants``: (h, 2h, 4h², η²,
+    the kernel gradient's scale, 4ν0, AV on?, α, 2 ρ0 g_i, no slip?) (tuples: a call of more than
+    30 arguments is not inlined by Numba).  Returns a's increments (dv/dt, dρ/dt, the largest μ);
+    with ``write_b`` (a half list, b ≠ a) adds b's terms with a's image to ``acceleration``,
+    ``density_rate`` and ``max_mu``.  ``wall``, ``ortho``: scratch rows of the pair's walls
+    (nx, ny, nz, U·n, d_a, d_b) and of which of them are orthogonal."""
+    ua, va, wa, rho_a, m_a, pa, ca = state_a
+    ub, vb, wb, rho_b, m_b, pb, cb = state_b
+    h, support, support2, eta2, grad_scale, visc4, use_av, alpha, hydro, no_slip = constants
+    dim = acceleration.shape[1]
     zi = dim - 1
-    h = smoothing_length
-    support = 2.0 * h
-    support2 = support * support
-    eta2 = 0.01 * h * h
-    grad_scale = -5.0 * normalisation / (h * h)
-    visc4 = 4.0 * laminar_viscosity
-    use_av = artificial_viscosity_alpha > 0.0
-    hydro = 2.0 * reference_density * image_gravity
-    n_planes = plane_frames.shape[0]
-    n_blocks = block_start.size - 1
-    n_jb = (n_blocks - colour + 1) // 2
-    n_parts = min(n_threads, max(n_jb, 1))
-    for part in prange(n_parts):
-        # the walls of one pair: rows nx, ny, nz, U·n, d_a, d_b; and which pairs of them are orthogonal
-        wall = np.empty((MAX_PAIR_WALLS, 6))
-        ortho = np.empty((MAX_PAIR_WALLS, MAX_PAIR_WALLS), dtype=np.bool_)
-        cand = np.empty(max(n_planes, 1), dtype=np.int64)
-        for jb in range(part, n_jb, n_parts):
-            blk = 2 * jb + colour
-            for a in range(block_start[blk], block_start[blk + 1]):
-                xa = pos[a, 0]
-                ya = pos[a, 1] if dim == 3 else 0.0
-                za = pos[a, zi]
-                # is any wall within the support of a?  (an image pair needs d_a + d_b < 2h)
-                # and the planes that can take an image of one of a's pairs (0 < d_a < 2h), listed
-                # once here so that the pair loop visits only those
-                near = False
-                n_cand = 0
-                for p in range(n_planes):
-                    d_a = particle_walls[a, p]
-                    if d_a < support:
-                        near = True
-                        if d_a > 0.0:
-                            cand[n_cand] = p
-                            n_cand += 1
-                if has_bed and not near:
-                    zb = particle_walls[a, n_planes]
-                    sx = particle_walls[a, n_planes + 1]
-                    sy = particle_walls[a, n_planes + 2]
-                    if (za - zb) / math.sqrt(1.0 + sx * sx + sy * sy) < support:
-                        near = True
-                if not near:
-                    continue
-                ua = vel[a, 0]
-                va = vel[a, 1] if dim == 3 else 0.0
-                wa = vel[a, zi]
-                rho_a = rho[a]
-                m_a = mass[a]
-                pa = p_over_rho2[a]
-                ca = sound_speed[a]
-                if has_bed:
-                    # a's bed facet (slopes) and height above it, for the per-pair rejection below
-                    sxa = particle_walls[a, n_planes + 1]
-                    sya = particle_walls[a, n_planes + 2]
-                    height_a = za - particle_walls[a, n_planes]
-                else:
-                    sxa = sya = height_a = 0.0
-                ax = ay = az = 0.0
-                drho = 0.0
-                mu_max = 0.0
-                # k = −1: the self-image; then the listed neighbours
-                for k in range(nbr_start[a] - 1, nbr_start[a + 1]):
-                    b = a if k < nbr_start[a] else nbr_index[k]
-                    xb = pos[b, 0]
-                    yb = pos[b, 1] if dim == 3 else 0.0
-                    zb_ = pos[b, zi]
-                    # the walls both a and b face within the support: an image across a set of them
-                    # is inside it only if d_a + d_b < 2h for each (|r|² = |r_t|² + Σ (d_a + d_b)²)
-                    m = 0
-                    for ci in range(n_cand + 1):
-                        un = 0.0
-                        if ci < n_cand:
-                            w = cand[ci]
-                            d_a = particle_walls[a, w]
-                            d_b = particle_walls[b, w]
-                            if d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
-                                continue
-                            nx, ny, nz = plane_frames[w, 0], plane_frames[w, 1], plane_frames[w, 2]
-                            un = plane_frames[w, 4]
-                        else:
-                            if not has_bed:
-                                continue
-                            # the mean of the two particles' bed facets (tangent planes of the height
-                            # field under a and under b), at the pair's midpoint: the same plane for
-                            # (a, b) and (b, a), and the bed itself where the bed is planar
-                            sxb = particle_walls[b, n_planes + 1]
-                            syb = particle_walls[b, n_planes + 2]
-                            sx = 0.5 * (sxa + sxb)
-                            sy = 0.5 * (sya + syb)
-                            len2 = 1.0 + sx * sx + sy * sy
-                            # cheap exact rejection first: with x_m the midpoint, d_a + d_b = N / √len2,
-                            # N = (z_a − z_b,a) + (z_b − z_b,b) − ½ (s_a − s_b)·(x_b − x_a) (horizontal),
-                            # so the image is outside the support unless 0 < N < 2h √len2
-                            n_sum = (height_a + zb_ - particle_walls[b, n_planes]
-                                     - 0.5 * ((sxa - sxb) * (xb - xa) + (sya - syb) * (yb - ya)))
-                            if n_sum <= 0.0 or n_sum * n_sum >= support2 * len2:
-                                continue
-                            xm = 0.5 * (xa + xb)
-                            ym = 0.5 * (ya + yb)
-                            zbm = 0.5 * (particle_walls[a, n_planes] + sxa * (xm - xa) + sya * (ym - ya)
-                                         + particle_walls[b, n_planes] + sxb * (xm - xb) + syb * (ym - yb))
-                            inv_len = 1.0 / math.sqrt(len2)
-                            nx, ny, nz = -sx * inv_len, -sy * inv_len, inv_len
-                            c = (xm * nx + ym * ny + zbm * nz)
-                            d_a = xa * nx + ya * ny + za * nz - c
-                            d_b = xb * nx + yb * ny + zb_ * nz - c
-                            if d_a <= 0.0 or d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
-                                continue
-                        wall[m, 0] = nx
-                        wall[m, 1] = ny
-                        wall[m, 2] = nz
-                        wall[m, 3] = un
-                        wall[m, 4] = d_a
-                        wall[m, 5] = d_b
-                        m += 1
-                    if m == 0:
-                        continue
-                    ub = vel[b, 0]
-                    vb = vel[b, 1] if dim == 3 else 0.0
-                    wb = vel[b, zi]
-                    rho_b = rho[b]
-                    m_b = mass[b]
-                    pb = p_over_rho2[b]
-                    cb = sound_speed[b]
-                    if m > 1:  # (one wall: its single image, no set to check)
-                        for i in range(m):
-                            for j in range(m):
-                                dot = wall[i, 0] * wall[j, 0] + wall[i, 1] * wall[j, 1] + wall[i, 2] * wall[j, 2]
-                                ortho[i, j] = abs(dot) < ORTHOGONAL_TOLERANCE
-                    # every set of mutually orthogonal walls: the image reflected across each of them
-                    for mask in range(1, 1 << m):
-                        ok_set = True
-                        for i in range(m):
-                            if mask & (1 << i):
-                                for j in range(i + 1, m):
-                                    if mask & (1 << j) and not ortho[i, j]:
-                                        ok_set = False
-                        if not ok_set:
-                            continue
-                        xi, yi, zi_, ui, vi, wi = xb, yb, zb_, ub, vb, wb
-                        # no slip: the viscous term's image velocities of b (for a) and of a (for b),
-                        # v -> 2U - v across each wall of the set, U = (U·n) n
-                        uvb, vvb, wvb = ub, vb, wb
-                        uva, vva, wva = ua, va, wa
-                        hyd_b = 0.0
-                        hyd_a = 0.0
-                        for i in range(m):
-                            if mask & (1 << i):
-                                nx, ny, nz = wall[i, 0], wall[i, 1], wall[i, 2]
-                                s2 = 2.0 * wall[i, 5]
-                                xi -= s2 * nx
-                                yi -= s2 * ny
-                                zi_ -= s2 * nz
-                                vn2 = 2.0 * (ub * nx + vb * ny + wb * nz - wall[i, 3])
-                                ui -= vn2 * nx
-                                vi -= vn2 * ny
-                                wi -= vn2 * nz
-                                if no_slip:
-                                    u2 = 2.0 * wall[i, 3]
-                                    uvb, vvb, wvb = u2 * nx - uvb, u2 * ny - vvb, u2 * nz - wvb
-                                    uva, vva, wva = u2 * nx - uva, u2 * ny - vva, u2 * nz - wva
-                                hyd_b += wall[i, 5] * nz
-                                hyd_a += wall[i, 4] * nz
-                        if not no_slip:
-                            uvb, vvb, wvb = ui, vi, wi
-                        pb_image = pb + hydro * hyd_b / (rho_b * rho_b)
-                        inside, fx, fy, fz, vdg, mu, gx, gy, gz, visc, av, vx, vy, vz = _image_pair(
-                            xa, ya, za, ua, va, wa, xi, yi, zi_, ui, vi, wi, uvb, vvb, wvb, h, support2, eta2,
-                            grad_scale, visc4, use_av, artificial_viscosity_alpha, ca, cb, rho_a, rho_b, pa,
-                            pb_image)
-                        if not inside:
-                            continue
-                        ax += m_b * fx
-                        ay += m_b * fy
-                        az += m_b * fz
-                        drho += m_b * vdg
-                        if mu > mu_max:
-                            mu_max = mu
-                        if symmetric and b != a:
-                            # b with a's image: the reflection L of a's terms (L = the product of the
-                            # set's reflections I − 2 n nᵀ), with a's image pressure
-                            p_term_b = pb + pa + hydro * hyd_a / (rho_a * rho_a) + av
-                            ex = -p_term_b * gx
-                            ey = -p_term_b * gy
-                            ez = -p_term_b * gz
-                            if not no_slip:  # free slip: the viscous part is reflected with the rest
-                                ex += visc * vx
-                                ey += visc * vy
-                                ez += visc * vz
-                            for i in range(m):
-                                if mask & (1 << i):
-                                    en = ex * wall[i, 0] + ey * wall[i, 1] + ez * wall[i, 2]
-                                    ex -= 2.0 * en * wall[i, 0]
-                                    ey -= 2.0 * en * wall[i, 1]
-                                    ez -= 2.0 * en * wall[i, 2]
-                            if no_slip:  # b's own viscous part, v_b − v_a'' (not a reflection)
-                                ex -= visc * (ub - uva)
-                                ey -= visc * (vb - vva)
-                                ez -= visc * (wb - wva)
-                            acceleration[b, 0] -= m_a * ex
-                            if dim == 3:
-                                acceleration[b, 1] -= m_a * ey
-                            acceleration[b, zi] -= m_a * ez
-                            density_rate[b] += m_a * vdg
-                            if mu > max_mu[b]:
-                                max_mu[b] = mu
-                acceleration[a, 0] += ax
-                if dim == 3:
-                    acceleration[a, 1] += ay
-                acceleration[a, zi] += az
-                density_rate[a] += drho
-                if mu_max > max_mu[a]:
-                    max_mu[a] = mu_max
+    # the walls both a and b face within the support: an image across a set of them is inside it
+    # only if d_a + d_b < 2h for each (|r'|² = |r_t|² + Σ (d_a + d_b)²)
+    m = 0
+    for ci in range(n_cand):
+        w = cand[ci]
+        d_a = frame[a, F_PLANES + w]
+        d_b = frame[b, F_PLANES + w]
+        if d_b <= 0.0 or d_a + d_b >= support or m == MAX_PAIR_WALLS:
+            continue
+        wall[m, 0] = plane_frames[w, 0]
+        wall[m, 1] = plane_frames[w, 1]
+        wall[m, 2] = plane_frames[w, 2]
+        wall[m, 3] = plane_frames[w, 4]
+        wall[m, 4] = d_a
+        wall[m, 5] = d_b
+        m += 1
+    if has_bed and m < MAX_PAIR_WALLS:
+        # the mean of the two particles' bed facets (tangent planes of the height field under a and
+        # under b), at the pair's midpoint: the same plane for (a, b) and (b, a), and the bed itself
+        # where the bed is planar.  d_a + d_b = N/√len2 with N = H_a + H_b + ½ (s_a − s_b)·r_h, so
+        # the cheap exact rejection comes first: the image is outside the support unless 0 < N < 2h √len2
+        height_a, sxa, sya = bed_a
+        sxb = frame[b, F_SX]
+        syb = frame[b, F_SY]
+        sx = 0.5 * (sxa + sxb)
+        sy = 0.5 * (sya + syb)
+        len2 = 1.0 + sx * sx + sy * sy
+        n_sum = height_a + frame[b, F_HEIGHT] + 0.5 * ((sxa - sxb) * rx + (sya - syb) * ry)
+        if n_sum > 0.0 and n_sum * n_sum < support2 * len2:
+            inv_len = 1.0 / math.sqrt(len2)
+            nx, ny, nz = -sx * inv_len, -sy * inv_len, inv_len
+            sum_d = n_sum * inv_len
+            diff_d = nx * rx + ny * ry + nz * rz  # d_a − d_b
+            d_a = 0.5 * (sum_d + diff_d)
+            d_b = 0.5 * (sum_d - diff_d)
+            if d_a > 0.0 and d_b > 0.0 and sum_d < support:
+                wall[m, 0] = nx
+                wall[m, 1] = ny
+                wall[m, 2] = nz
+                wall[m, 3] = 0.0
+                wall[m, 4] = d_a
+                wall[m, 5] = d_b
+                m += 1
+    ax = ay = az = 0.0
+    drho = 0.0
+    mu_max = 0.0
+    if m == 0:
+        return ax, ay, az, drho, mu_max
+    if m > 1:  # (one wall: its single image, no set to check)
+        for i in range(m):
+            for j in range(m):
+                dot = wall[i, 0] * wall[j, 0] + wall[i, 1] * wall[j, 1] + wall[i, 2] * wall[j, 2]
+                ortho[i, j] = abs(dot) < ORTHOGONAL_TOLERANCE
+    # every set of mutually orthogonal walls: the image reflected across each of them
+    for mask in range(1, 1 << m):
+        ok_set = True
+        for i in range(m):
+            if mask & (1 << i):
+                for j in range(i + 1, m):
+                    if mask & (1 << j) and not ortho[i, j]:
+                        ok_set = False
+        if not ok_set:
+            continue
+        # from b's image to a: x_a − (x_b − 2 Σ d_b n) = r + 2 Σ d_b n
+        rix, riy, riz, ui, vi, wi = rx, ry, rz, ub, vb, wb
+        # no slip: the viscous term's image velocities of b (for a) and of a (for b),
+        # v -> 2U - v across each wall of the set, U = (U·n) n
+        uvb, vvb, wvb = ub, vb, wb
+        uva, vva, wva = ua, va, wa
+        hyd_b = 0.0
+        hyd_a = 0.0
+        for i in range(m):
+            if mask & (1 << i):
+                nx, ny, nz = wall[i, 0], wall[i, 1], wall[i, 2]
+                s2 = 2.0 * wall[i, 5]
+                rix += s2 * nx
+                riy += s2 * ny
+                riz += s2 * nz
+                vn2 = 2.0 * (ub * nx + vb * ny + wb * nz - wall[i, 3])
+                ui -= vn2 * nx
+                vi -= vn2 * ny
+                wi -= vn2 * nz
+                if no_slip:
+                    u2 = 2.0 * wall[i, 3]
+                    uvb, vvb, wvb = u2 * nx - uvb, u2 * ny - vvb, u2 * nz - wvb
+                    uva, vva, wva = u2 * nx - uva, u2 * ny - vva, u2 * nz - wva
+                hyd_b += wall[i, 5] * nz
+                hyd_a += wall[i, 4] * nz
+        if not no_slip:
+            uvb, vvb, wvb = ui, vi, wi
+        pb_image = pb + hydro * hyd_b / (rho_b * rho_b)
+        inside, fx, fy, fz, vdg, mu, gx, gy, gz, visc, av, vx, vy, vz = _image_pair(
+            rix, riy, riz, ua, va, wa, ui, vi, wi, uvb, vvb, wvb, h, support2, eta2, grad_scale, visc4,
+            use_av, alpha, ca, cb, rho_a, rho_b, pa, pb_image)
+        if not inside:
+            continue
+        ax += m_b * fx
+        ay += m_b * fy
+        az += m_b * fz
+        drho += m_b * vdg
+        if mu > mu_max:
+            mu_max = mu
+        if write_b:
+            # b with a's image: the reflection L of a's terms (L = the product of the set's
+            # reflections I − 2 n nᵀ), with a's image pressure
+            p_term_b = pb + pa + hydro * hyd_a / (rho_a * rho_a) + av
+            ex = -p_term_b * gx
+            ey = -p_term_b * gy
+            ez = -p_term_b * gz
+            if not no_slip:  # free slip: the viscous part is reflected with the rest
+                ex += visc * vx
+                ey += visc * vy
+                ez += visc * vz
+            for i in range(m):
+                if mask & (1 << i):
+                    en = ex * wall[i, 0] + ey * wall[i, 1] + ez * wall[i, 2]
+                    ex -= 2.0 * en * wall[i, 0]
+                    ey -= 2.0 * en * wall[i, 1]
+                    ez -= 2.0 * en * wall[i, 2]
+            if no_slip:  # b's own viscous part, v_b − v_a'' (not a reflection)
+                ex -= visc * (ub - uva)
+                ey -= visc * (vb - vva)
+                ez -= visc * (wb - wva)
+            acceleration[b, 0] -= m_a * ex
+            if dim == 3:
+                acceleration[b, 1] -= m_a * ey
+            acceleration[b, zi] -= m_a * ez
+            density_rate[b] += m_a * vdg
+            if mu > max_mu[b]:
+                max_mu[b] = mu
+    return ax, ay, az, drho, mu_max
 
 
 @njit(cache=True, parallel=True)
-def _particle_walls(pos, plane_frames, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, out):
-    """Per particle: the signed distance to every plane (n·x − c), then the bed facet under it
-    (z_b, ∂_x z_b, ∂_y z_b) when there is a bed height field."""
+def _particle_frames(pos, plane_frames, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, out):
+    """Per particle (columns F_*): height above the bed facet under it and the facet's slopes
+    (when there is a bed height field; else 0), then the signed distance to every plane (n·x − c)."""
     dim = pos.shape[1]
     n_planes = plane_frames.shape[0]
     has_bed = bed_heights.shape[0] > 1
@@ -336,36 +297,27 @@ def _particle_walls(pos, plane_frames, bed_heights, bed_origin_x, bed_origin_y, 
         xa = pos[a, 0]
         ya = pos[a, 1] if dim == 3 else 0.0
         za = pos[a, dim - 1]
-        for p in range(n_planes):
-            out[a, p] = xa * plane_frames[p, 0] + ya * plane_frames[p, 1] + za * plane_frames[p, 2] - plane_frames[p, 3]
+        height = sx = sy = 0.0
         if has_bed:
             zb, sx, sy = _bed_facet(xa, ya, bed_heights, bed_origin_x, bed_origin_y, bed_spacing)
-            out[a, n_planes] = zb
-            out[a, n_planes + 1] = sx
-            out[a, n_planes + 2] = sy
+            height = za - zb
+        out[a, F_HEIGHT] = height
+        out[a, F_SX] = sx
+        out[a, F_SY] = sy
+        for p in range(n_planes):
+            out[a, F_PLANES + p] = (xa * plane_frames[p, 0] + ya * plane_frames[p, 1] + za * plane_frames[p, 2]
+                                    - plane_frames[p, 3])
 
 
-def _as_float64(column):
-    """A float64 view of a packed-record column as it is (strided; the kernel reads it in place,
-    no copy per evaluation), converted only when the record is float32."""
-    return column if column.dtype == np.float64 else column.astype(np.float64)
-
-
-def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_start, nbr_index, block_start,
-                         symmetric, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
-                         smoothing_length, normalisation, reference_density, image_gravity, laminar_viscosity,
-                         artificial_viscosity_alpha, acceleration, density_rate, max_mu, work=None, no_slip=False):
-    """Add the wall images' pair terms (module docstring) to ``acceleration``, ``density_rate`` and
-    ``max_mu`` (after forces.interactions, whose neighbour list and blocks this pass reuses).
+def image_frames(pos, planes, plane_normal_speed, bed_heights, bed_origin_x, bed_origin_y, bed_spacing,
+                 work=None):
+    """The wall data the image terms of forces.interactions read: (frame, plane_frames, has_bed).
 
     ``planes``: wall planes (point, unit normal into the fluid); ``plane_normal_speed[p]``: U·n of
     plane p (the piston; 0 for fixed walls); the bed height field takes images when it has more
-    than one row.  ``image_gravity``: g in the image pressure p_b + 2 ρ0 g d_b n_z (0: pure mirror).
-    ``no_slip``: the laminar term takes the no-slip image velocity 2U − v_b (module docstring).
-    ``work``: an optional (n, n_planes + 3) float64 buffer for the per-particle
-    plane distances and bed facets (allocated here when absent or of another shape).
-    Returns the buffer used, for the caller to pass back as ``work`` on the next evaluation."""
-    # each plane once as (n_x, n_y, n_z, c = n·x_0, U·n), n·x = c on the wall (2D: n_y = 0)
+    than one row.  plane_frames holds each plane once as (n_x, n_y, n_z, c = n·x_0, U·n), n·x = c
+    on the wall (2D: n_y = 0); frame is :func:`_particle_frames`' (n, 3 + n_planes) table, written
+    into ``work`` when its shape fits (the caller keeps it for the next evaluation)."""
     dim = pos.shape[1]
     plane_frames = np.zeros((planes.shape[0], 5))
     if planes.shape[0]:
@@ -376,17 +328,8 @@ def add_image_increments(pos, vel, rho, mass, p_over_rho2, sound_speed, nbr_star
             plane_frames[:, 1] = normals[:, 1]
         plane_frames[:, 3] = np.sum(normals * planes[:, :dim], axis=1)
         plane_frames[:, 4] = plane_normal_speed
-    pos = np.ascontiguousarray(pos)
-    shape = (pos.shape[0], planes.shape[0] + 3)
-    # ``work``: the caller's buffer for the per-particle wall frames, reused when its shape fits
-    particle_walls = work if work is not None and work.shape == shape else np.empty(shape)
-    _particle_walls(pos, plane_frames, bed_heights, float(bed_origin_x), float(bed_origin_y), float(bed_spacing),
-                    particle_walls)
-    args = (pos, np.ascontiguousarray(vel), rho, mass,
-            _as_float64(p_over_rho2), _as_float64(sound_speed),
-            nbr_start, nbr_index, block_start, bool(symmetric), plane_frames, bool(bed_heights.shape[0] > 1),
-            particle_walls, float(smoothing_length), float(normalisation), float(reference_density),
-            float(image_gravity), float(laminar_viscosity), float(artificial_viscosity_alpha), bool(no_slip),
-            acceleration, density_rate, max_mu)
-    _by_colour(_image_blocks, args)
-    return particle_walls
+    shape = (pos.shape[0], F_PLANES + planes.shape[0])
+    frame = work if work is not None and work.shape == shape else np.empty(shape)
+    _particle_frames(np.ascontiguousarray(pos), plane_frames, bed_heights, float(bed_origin_x),
+                     float(bed_origin_y), float(bed_spacing), frame)
+    return frame, plane_frames, bool(bed_heights.shape[0] > 1)

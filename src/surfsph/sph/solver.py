@@ -263,7 +263,8 @@ class Simulation:
         if s.wall_image_slip == "no_slip" and s.wall_images != "mirror":
             raise ValueError("physics.wall_image_slip: no_slip needs physics.wall_images: mirror "
                              f"(got {s.wall_images!r}): the no-slip velocity is the images'")
-        self._mirror_work = None  # the mirror pass's per-particle wall frames (_add_wall_images)
+        self._mirror_work = None  # the mirror images' per-particle wall frames (_image_inputs)
+        self._motion_cache = None  # begin_step's (max displacement, max speed), reused by advance
         if not 1 <= s.sps_refresh_interval_steps <= 100:
             raise ValueError(f"physics.sps.refresh_interval_steps is {s.sps_refresh_interval_steps!r}; allowed: "
                              "1 (every step) to 100")
@@ -417,18 +418,33 @@ class Simulation:
         self._rebuild_rounding_m = largest * 2.0**-23
         self.steps_since_rebuild = 0
         self.n_rebuilds += 1
+        self._motion_cache = None
 
     def _needs_rebuild(self, dt_next: float) -> bool:
         s = self.settings
         if self.steps_since_rebuild >= s.neighbour_rebuild_interval_steps:
             return True
-        moved = neighbours.max_displacement(self.pos, self.pos_at_rebuild) + self._rebuild_rounding_m
-        ahead = dt_next * (integrate.max_speed(self.vel) + dt_next * getattr(self, "_acc_max", 0.0))
+        moved, speed_max = self._motion_since_rebuild()
+        ahead = dt_next * (speed_max + dt_next * getattr(self, "_acc_max", 0.0))
         ahead += self._shift_max_m  # this step's particle shift (0 without shifting)
         if self.moving_base.shape[0]:
             moved_b = float(np.linalg.norm(self.moving_pos[0] - self._moving_at_rebuild))
             moved += moved_b + dt_next * self._moving_speed_bound(dt_next)
         return moved + ahead > 0.5 * s.neighbour_skin_m
+
+    def _motion_since_rebuild(self) -> tuple[float, float]:
+        """(max |x − x_rebuild| + its float32 rounding, max |v|) of the current state [m, m/s].
+
+        begin_step's values are kept for advance's check of the same step: pos and vel do not
+        change in between (the key is the step and rebuild count; rebuild and restore drop it)."""
+        key = (self.step, self.n_rebuilds)
+        cached = self._motion_cache
+        if cached is not None and cached[0] == key:
+            return cached[1], cached[2]
+        moved = neighbours.max_displacement(self.pos, self.pos_at_rebuild) + self._rebuild_rounding_m
+        speed_max = integrate.max_speed(self.vel)
+        self._motion_cache = (key, moved, speed_max)
+        return moved, speed_max
 
     def _moving_speed_bound(self, dt: float) -> float:
         a = self.moving_displacement_fn(self.time_s)
@@ -463,11 +479,14 @@ class Simulation:
             self._sps_prepass(pos, vel, rho, with_moments=fused)
         self.force_pass(pos, vel, rho, moments_ready=fused)
 
-    def force_pass(self, pos, vel, rho, *, include_boundaries: bool = True, moments_ready: bool = False) -> None:
-        """pack_state + interactions (one neighbour pass) for (pos, vel, rho) with the current τ.
+    def force_pass(self, pos, vel, rho, *, include_boundaries: bool = True, moments_ready: bool = False,
+                   include_images: bool = True) -> None:
+        """pack_state + interactions (one neighbour pass, the mirror images' terms included) for
+        (pos, vel, rho) with the current τ.
 
-        ``include_boundaries=False`` leaves out every wall force (boundary particles and analytic
-        walls): the benchmark's fluid–fluid share."""
+        ``include_boundaries=False`` leaves out every wall force (boundary particles, analytic
+        walls and their images): the benchmark's fluid–fluid share; ``include_images=False`` the
+        images only (the benchmark's image share)."""
         s = self.settings
         h = s.smoothing_length_m
         forces.pack_state(pos, vel, rho, self.mass, self.tau, s.reference_density_kg_m3,
@@ -483,6 +502,9 @@ class Simulation:
         else:
             fb = mb = (np.zeros(self.n_fluid + 1, dtype=np.int64), np.zeros(0, dtype=np.int32))
         w = self.walls
+        images = None
+        if s.wall_images == "mirror" and include_boundaries and include_images:
+            images = self._image_inputs(pos)
         forces.interactions(self.record, s.dim, self.ff_start, self.ff_index, self.ff_blocks, s.pair_symmetry,
                             self.fixed_pos, *fb,
                             self.moving_pos, *mb, planes, bed, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
@@ -494,9 +516,7 @@ class Simulation:
                             s.gravity_m_s2, s.boundary_scale, s.boundary_uniform_depth_m, s.still_water_level_m,
                             s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t,
                             self._cell_column, self.grid.origin_m, self.grid.cell_size_m,
-                            s.boundary_force_depth == "wall", self.wall_potential_table)
-        if s.wall_images == "mirror" and include_boundaries:
-            self._add_wall_images(pos, vel, rho)
+                            s.boundary_force_depth == "wall", self.wall_potential_table, images)
         if s.gradient_correction == "kgc":
             self._add_gradient_correction(pos, vel, rho, moments_ready)
 
@@ -512,11 +532,10 @@ class Simulation:
             return False
         return s.sps_refresh_interval_steps <= 1 or self.step % s.sps_refresh_interval_steps == 0
 
-    def _add_wall_images(self, pos, vel, rho) -> None:
-        """Mirror images across the analytic wall planes (moving ones at their velocity) and the bed
-        (mirror.py), added to self.acc, self.drho and self.max_mu after the standard pass."""
+    def _image_inputs(self, pos) -> tuple:
+        """forces.interactions' ``images`` for the state at ``pos``: the per-particle wall frames and
+        the planes with their normal speeds (mirror.py; moving planes at their velocity)."""
         s = self.settings
-        h = s.smoothing_length_m
         w = self.walls
         planes = self._current_planes()
         normal_speed = np.zeros(planes.shape[0])
@@ -529,12 +548,10 @@ class Simulation:
             for r in w.moving_plane_rows:
                 normal_speed[r] = float(u @ planes[r, d:2 * d])
         # the per-particle wall frames' buffer, reused every evaluation (reallocated there if the shape changes)
-        self._mirror_work = mirror.add_image_increments(
-            pos, vel, rho, self.mass, self.record[:, forces.R_P], self.record[:, forces.R_C], self.ff_start,
-            self.ff_index, self.ff_blocks, s.pair_symmetry, planes, normal_speed, w.bed_heights, w.bed_origin_x,
-            w.bed_origin_y, w.bed_spacing, h, kernels.wendland_normalisation(h, s.dim), s.reference_density_kg_m3,
-            s.gravity_m_s2, s.laminar_viscosity_m2_s, s.artificial_viscosity_alpha, self.acc, self.drho,
-            self.max_mu, work=self._mirror_work, no_slip=s.wall_image_slip == "no_slip")
+        self._mirror_work, plane_frames, has_bed = mirror.image_frames(
+            pos, planes, normal_speed, w.bed_heights, w.bed_origin_x, w.bed_origin_y, w.bed_spacing,
+            work=self._mirror_work)
+        return self._mirror_work, plane_frames, has_bed, s.gravity_m_s2, s.wall_image_slip == "no_slip"
 
     def _add_gradient_correction(self, pos, vel, rho, moments_ready: bool = False) -> None:
         """Kernel gradient correction of the pressure and continuity terms (correction.py), added
@@ -574,11 +591,11 @@ class Simulation:
             self._shift, self._shift_divergence, s.shifting_mode == "fickian_corrected", self._shift_dv,
             self._shift_drho)
 
-    def _cfl_dt(self) -> float:
+    def _cfl_dt(self, acceleration_max=None) -> float:
         s = self.settings
         return forces.time_step(self.acc, self.max_mu, self.rho, self.nu_t,
                                 s.smoothing_length_m, s.reference_density_kg_m3, s.reference_sound_speed_m_s,
-                                s.tait_exponent, s.laminar_viscosity_m2_s, s.cfl_factor)
+                                s.tait_exponent, s.laminar_viscosity_m2_s, s.cfl_factor, acceleration_max)
 
     def shepard(self) -> None:
         s = self.settings
@@ -627,8 +644,8 @@ class Simulation:
         """
         s = self.settings
         self.evaluate(self.pos, self.vel, self.rho)
-        self._acc_max = float(forces._row_norms(self.acc).max()) if self.n_fluid else 0.0
-        dt = self._cfl_dt()
+        self._acc_max = forces.max_row_norm(self.acc)
+        dt = self._cfl_dt(self._acc_max)
         if self.dt_initial is None:
             self.dt_initial = dt
         if dt < s.dt_floor_ratio * self.dt_initial:
