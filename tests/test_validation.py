@@ -250,8 +250,9 @@ def test_hydrostatic_tank_with_wide_guarded_mirror_walls(physics, make_tank, rec
     """The 2D tank and criteria of :func:`test_hydrostatic_tank` (C = 0.2, as the other mirror-wall
     tanks) with :data:`WIDE_GUARDED_MIRROR`.  Measured: max bin error 0.30 %, lowest particle
     0.51 dx above the floor, surface 0.3 mm above the SWL, kinetic energy at most 0.04 J.  At h =
-    1.3 dx the same walls leave a column's lowest particle 1.4 dx above the floor (the gap criterion
-    fails, docs/validation.md 3e'')."""
+    1.3 dx the same walls pass too (bins 1.56 %, lowest particle 0.55 dx in 2 dx columns; the 1.4 dx
+    "gap" once recorded here was a dx-wide column between two bottom-layer particles,
+    :data:`FLOOR_COLUMN_WIDTH_DX`; docs/validation.md 3e'')."""
     physics.update(WIDE_GUARDED_MIRROR, cfl_factor=0.2)
     dx = 0.02
     r = run_hydrostatic(physics, make_tank, dx=dx)
