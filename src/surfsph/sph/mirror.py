@@ -44,7 +44,9 @@ image to a being r + 2 Σ_T d_b,p n_p; on the bed the pair's plane is the mean o
 planes at the midpoint, so d_a + d_b = (H_a + H_b + ½ (s_a − s_b)·r_h)/√(1 + |s̄|²) and
 d_a − d_b = n·r, with H the height above the particle's own bed facet, s its slopes and s̄ their
 mean.  An image is never nearer to a than b is (d_a, d_b > 0), so pairs outside the support have
-none.
+none.  b's velocity, density, mass, P/ρ² and sound speed come from the packed record, as for the
+fluid terms (float32-rounded with ``record_precision: float32``; the separate image pass of
+earlier sessions read the float64 state).
 
 The pair sums of a particle near planar walls are then the sums of the same fluid continued
 through them (tests/test_mirror.py: equal to explicit ghost particles to round-off when the image
