@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-from .integrate import _bed_facet  # noqa: F401 (used here; correction and shifting import it from here)
+from .integrate import _bed_facet  # (correction.py and shifting.py import it from here too)
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
 from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, wall_candidates
 
@@ -586,9 +586,9 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                 n_cand = 0
                 if images:
                     near, n_cand = wall_candidates(a, image_frame, n_image_planes, image_has_bed, support, cand)
-                    state_a = (ua, va, wa, rho_a, m_a, pa_term, c_a)
-                    bed_a = (image_frame[a, F_HEIGHT], image_frame[a, F_SX], image_frame[a, F_SY])
                     if near:  # a's self-image (r = 0; b = a)
+                        state_a = (ua, va, wa, rho_a, m_a, pa_term, c_a)
+                        bed_a = (image_frame[a, F_HEIGHT], image_frame[a, F_SX], image_frame[a, F_SY])
                         iax, iay, iaz, idr, imu = pair_images(
                             a, a, 0.0, 0.0, 0.0, state_a, state_a, bed_a, image_frame, cand, n_cand, image_has_bed,
                             image_planes, wall, ortho, image_constants, False, acceleration, density_rate, max_mu)
