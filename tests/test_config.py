@@ -20,6 +20,7 @@ CONFIG = REPO / "config" / "config.yaml"
 CI = REPO / "config" / "ci.yaml"
 QUICK = REPO / "config" / "quick.yaml"
 OPTIONS_2D = REPO / "config" / "options_bar2d.yaml"
+OPTIONS_3D = REPO / "config" / "options_3d.yaml"
 
 
 def write(tmp_path: Path, data, name="c.yaml") -> Path:
@@ -33,8 +34,9 @@ def raw() -> dict:
     return read_yaml(CONFIG)
 
 
-@pytest.mark.parametrize("files", [[CONFIG], [CONFIG, CI], [CONFIG, QUICK], [CONFIG, OPTIONS_2D]],
-                         ids=["full", "ci", "quick", "options_bar2d"])
+@pytest.mark.parametrize("files", [[CONFIG], [CONFIG, CI], [CONFIG, QUICK], [CONFIG, OPTIONS_2D],
+                                   [CONFIG, OPTIONS_3D]],
+                         ids=["full", "ci", "quick", "options_bar2d", "options_3d"])
 def test_shipped_configs_validate(files):
     cfg = load_config(files)
     for case in cfg["run_cases"]:
@@ -71,6 +73,21 @@ def test_ci_overlay_settings():
     assert ci["run"]["probe_samples_per_period"] == cfg["run"]["probe_samples_per_period"]
     # the overlay adds a case; the study's cases are still defined
     assert "test1a" in cfg["cases"]
+
+
+def test_options_3d_overlay_is_test3_mirror_with_sps_refresh():
+    """The 3D overlay's case is test3_mirror with one key changed: the SPS refresh interval."""
+    cfg = load_config([CONFIG, OPTIONS_3D])
+    mirror = case_config(cfg, "test3_mirror")
+    sps5 = case_config(cfg, "test3_mirror_sps5")
+    assert sps5["variant_of"] == "test3_mirror"
+    assert mirror["physics"]["sps"]["refresh_interval_steps"] == 1
+    assert sps5["physics"]["sps"]["refresh_interval_steps"] == 5
+    sps5["physics"]["sps"]["refresh_interval_steps"] = 1
+    assert sps5["physics"] == mirror["physics"]
+    for section in ("run", "averaging", "probes", "geometry", "waves", "particle_spacings_m",
+                    "dimensions", "crest_depth_m"):
+        assert sps5[section] == mirror[section], section
 
 
 def test_quick_overlay_is_2d_bar_line():
