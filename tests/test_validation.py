@@ -311,9 +311,9 @@ def _martin_moyce(reference_dir):
 TIME_SHIFT = 0.175  # experimental gate-opening delay used by public suites (CSV header)
 
 
-def run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx, t_max=2.5, overhang=False):
+def run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx, t_max=2.5, overhang=False, **build):
     a = 0.05715
-    sim = make_dambreak(physics, a_over_dx=a_over_dx, overhang=overhang)
+    sim = make_dambreak(physics, a_over_dx=a_over_dx, overhang=overhang, **build)
     t_ref, z_ref = _martin_moyce(reference_dir)
     scale = math.sqrt(2 * G / a)
     times = np.arange(0.25, t_max + 1e-9, 0.25)
@@ -322,9 +322,24 @@ def run_dambreak_front(physics, make_dambreak, reference_dir, a_over_dx, t_max=2
         runner.run(sim, t / scale, progress_interval_wall_s=1e9)
         z_sim.append(sim.pos[:, 0].max() / a)  # surge front: the furthest fluid particle
     z_sim = np.asarray(z_sim)
+    # Ritter (1892): the ideal (frictionless, shallow-water) dam break on a dry bed, whose tip runs at
+    # 2 sqrt(g H) from t = 0 with H the column height 2a: Z_R = 1 + 2 sqrt(g 2a) t / a = 1 + 2 T.  No
+    # real or numerical front may outrun it (issue 3: "front below Ritter's"); a spray jet would.
+    z_ritter = 1.0 + 2.0 * math.sqrt(G * 2.0 * a) * (times / scale) / a
+    assert np.all(z_sim < z_ritter), ("surge front ahead of Ritter's solution",
+                                      dict(zip(times.round(2), (z_sim - z_ritter).round(3))))
     err_shift = z_sim - np.interp(times + TIME_SHIFT, t_ref, z_ref)
     err_raw = z_sim - np.interp(times, t_ref, z_ref)
     return times, z_sim, err_shift, err_raw
+
+
+def test_dambreak_ritter_bound_catches_a_front_too_fast(physics, make_dambreak, reference_dir):
+    """The Ritter check in :func:`run_dambreak_front` can fail: the column thrown shoreward at
+    3 m/s (Ritter's tip speed 2 sqrt(g 2a) = 2.12 m/s) is ahead of Z_R = 1 + 2T at the first sample
+    (T = 0.25: moved ≈ 0.7 a against Ritter's 0.5 a)."""
+    physics.update(MIRROR_WALLS)
+    with pytest.raises(AssertionError, match="ahead of Ritter"):
+        run_dambreak_front(physics, make_dambreak, reference_dir, 10, t_max=0.25, velocity=(3.0, 0.0))
 
 
 @pytest.mark.xfail(reason='Open (issue 3): with the particle wall a particle crosses the back wall at t = 0.106 s (a/dx = 20); the analytic wall holds but the front leads Martin & Moyce by up to 0.26 (0.17 at k_MK = 0.64; 0.196 at a/dx = 40 with either wall), criterion 0.15 (docs/validation.md §8).', strict=False, raises=(AssertionError, SimulationUnstable))
