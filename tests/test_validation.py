@@ -703,6 +703,102 @@ def test_standing_wave_keeps_its_amplitude_with_wide_guarded_walls_h2(physics, r
     assert kept[2] >= 0.973, kept
 
 
+# --------------------------------------------------------------------------- (c'') set-up on a plane beach
+BEACH = dict(depth_m=0.25, wave_height_m=0.06, period_s=1.2, beach_slope=1.0 / 12.0, flat_length_m=2.5)
+BEACH_DX = 0.015
+BEACH_WINDOW = (9.6, 21.6)  # ten periods, after the waves and their set-up have reached the beach
+
+
+def run_beach_setup(physics):
+    """The plane beach of benchmarks/beach_setup.py (its defaults: h 0.25 m, H 0.06 m, T 1.2 s, 1:12
+    beach from x = 2.5 m, dx 0.015, gauges every 0.05 m from 3h to 2.5 dx of still water)."""
+    from surfsph.beach import analyse_setup, run_beach
+
+    shallowest = 2.5 * BEACH_DX
+    x_last = BEACH["flat_length_m"] + (BEACH["depth_m"] - shallowest) / BEACH["beach_slope"]
+    gauges_x = np.arange(3.0 * BEACH["depth_m"], x_last + 1e-9, 0.05)
+    r = run_beach(physics, BEACH_DX, gauges_x, BEACH_WINDOW[1], **BEACH)
+    return analyse_setup(r["times_s"], r["eta_m"], gauges_x, r["still_water_depth_m"], BEACH_WINDOW,
+                         BEACH["period_s"], G, inner_surf_min_depth_m=shallowest, min_wet_fraction=0.95)
+
+
+def _report_beach(a, record_property):
+    out = a["outside"]
+    resid = a["setup_m"][out] - a["theory_set_down_m"][out]
+    _report(record_property, breaks=a["breaks"], break_x_m=a["break_x_m"], break_depth_m=a["break_depth_m"],
+            break_height_m=a["break_height_m"], n_inner=int(a["inside"].sum()), K_fit=a.get("K_fit"),
+            gamma_mean=a.get("gamma_mean"), K_gamma_min=a.get("K_gamma_min"), K_gamma_max=a.get("K_gamma_max"),
+            shape_factor_mean=a.get("shape_factor_mean"), K_shape_min=a.get("K_shape_min"),
+            K_shape_max=a.get("K_shape_max"), offshore_setup_minus_theory_mean_m=float(np.mean(resid)),
+            offshore_setup_minus_theory_std_m=float(np.std(resid)), shallowest_gauge_setup_m=float(a["setup_m"][-1]))
+    assert a["breaks"], f"no break point over the gauges (largest H {a['break_height_m']:.4f} m offshore)"
+    assert a["inside"].sum() >= 3, f"only {int(a['inside'].sum())} wet gauges in the inner surf zone"
+
+
+def _check_beach_momentum_balance(a, record_property):
+    """The surf zone's momentum balance: the waves break over the beach and, in the inner surf zone
+    (wet gauges shoreward of the break point), the set-up's slope K = −dη̄/dh equals
+    1/(1 + D²/(3⟨η'²⟩)), the radiation stress of the run's own waves (shallow water, E = ρ g ⟨η'²⟩,
+    surfsph.beach.setup_slope_factor_from_variance).  Tolerance: the run's own spread of that K
+    across the inner gauges (the theory takes it constant): K_fit must lie between its smallest and
+    largest value.  The set-down outside the breakers (−H²k/(8 sinh 2kh): 0.5-4 mm here,
+    0.03-0.3 dx) is reported, not asserted: at this dx it is below what the mass-threshold gauge
+    resolves (docs/validation.md §3f)."""
+    _report_beach(a, record_property)
+    assert a["K_shape_min"] <= a["K_fit"] <= a["K_shape_max"], (a["K_fit"], a["K_shape_min"], a["K_shape_max"])
+
+
+def _check_beach_bowen(a, record_property):
+    """methods.md §13 as written: K = 1/(1 + 8/(3γ²)) with γ = H/(h + η̄) computed by the run
+    (Bowen et al. 1968); tolerance the run's spread of γ: K_fit between K(γ_min) and K(γ_max)."""
+    _report_beach(a, record_property)
+    lo, hi = sorted((a["K_gamma_min"], a["K_gamma_max"]))
+    assert lo <= a["K_fit"] <= hi, (a["K_fit"], lo, hi, a["gamma_mean"])
+
+
+@pytest.fixture(scope="module")
+def beach_h2(physics_defaults):
+    """One run of the plane beach with :data:`WIDE_GUARDED_MIRROR_H2` (≈ 13 min on one thread),
+    shared by the two tests that read it."""
+    import copy
+
+    physics = copy.deepcopy(physics_defaults)
+    physics.update(WIDE_GUARDED_MIRROR_H2)
+    return run_beach_setup(physics)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="Open (issue 3): with methods.md's defaults the waves decay "
+                   "before they can break: H 0.059 m at x = 0.75 m, 0.041 m at the toe, 0.017-0.030 m in the "
+                   "shallowest gauges (H/(h + η̄) at most 0.64), so the largest H stands at the deepest gauge and "
+                   "there is no surf zone; the mean level falls shoreward (+2.5 to +3.5 mm over the flat, -4.7 mm "
+                   "at h = 0.046 m).  Measured 2026-12-20 with 0.1 m gauges (benchmarks/beach_setup.py "
+                   "--gauge-step 0.1), the damping of docs/validation.md §3c'.  Bug report, not a tolerance to widen.", strict=False, raises=AssertionError)
+def test_plane_beach_setup(physics, record_property):
+    """Set-up on a plane beach (methods.md §13) with methods.md's defaults (≈ 8 min on one thread)."""
+    _check_beach_momentum_balance(run_beach_setup(physics), record_property)
+
+
+@pytest.mark.slow
+def test_plane_beach_setup_with_wide_guarded_mirror_walls_h2(beach_h2, record_property):
+    """The beach with :data:`WIDE_GUARDED_MIRROR_H2`: the set-up balances the radiation stress of
+    the run's own waves.  Measured (benchmarks/beach_setup.py, 2026-12-20): break point at
+    x = 4.55 m (h 0.079 m, H 0.086 m), six inner-surf gauges at 4.60-4.85 m, K_fit = 0.186 within
+    0.181-0.199 (mean 0.190); shape factor ⟨η'²⟩/H² 0.088 there (0.112 offshore; a sinusoid's 1/8)."""
+    _check_beach_momentum_balance(beach_h2, record_property)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="Open (issue 3): read with methods.md's K = 1/(1 + 8/(3γ²)) and the "
+                   "run's γ = H/(h + η̄) = 0.87-1.05 (mean 0.95), K(γ) = 0.221-0.292 while the set-up's slope is "
+                   "0.186: that K takes a sinusoid's energy ρ g H²/8, and these surf-zone waves are bores with "
+                   "⟨η'²⟩/H² = 0.088 — with their own variance the balance holds (0.181-0.199; the test above).  "
+                   "Measured 2026-12-20 (benchmarks/beach_setup.py, docs/validation.md §3f).", strict=False, raises=AssertionError)
+def test_plane_beach_setup_bowen_gamma_with_wide_guarded_mirror_walls_h2(beach_h2, record_property):
+    """The same run read with methods.md's K(γ), which takes sinusoidal waves."""
+    _check_beach_bowen(beach_h2, record_property)
+
+
 # --------------------------------------------------------------------------- (d) Poiseuille balance
 def _lattice_viscous_factor(h_over_dx: float) -> float:
     """Σ_b V_b F(r) r² z_b² / (r² + η²) · (−1) on a unit 2D lattice (dx = 1): the factor by which the
