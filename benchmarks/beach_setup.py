@@ -24,7 +24,6 @@ depth at the break point at dx = 0.015 m.
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import sys
 import time
@@ -36,7 +35,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from wave_damping import _override  # noqa: E402  (same KEY=VALUE overrides as the damping benchmark)
+from wave_damping import add_variant_arguments, variant_physics  # noqa: E402  (the damping benchmark's KEY=VALUE overrides)
 
 
 def _round(values, digits=5):
@@ -56,11 +55,7 @@ def main(argv=None) -> int:
                     help="inner-surf gauges must be wet for this fraction of the window (test: 0.95)")
     ap.add_argument("--window", type=float, nargs=2, default=[9.6, 21.6], metavar=("T0", "T1"),
                     help="averaging window [s], whole periods from T0")
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--save-records", type=Path, default=None, metavar="DIR",
-                    help="write each variant's gauge records to DIR/beach_<variant>.npz (atomic)")
-    ap.add_argument("--variant", nargs="+", action="append", metavar=("NAME", "KEY=VALUE"),
-                    help="a named set of physics overrides (repeatable)")
+    add_variant_arguments(ap, "beach")
     args = ap.parse_args(argv)
     for name in ("dx", "depth", "height", "period", "slope", "flat", "gauge_step"):
         if getattr(args, name) <= 0:
@@ -82,17 +77,14 @@ def main(argv=None) -> int:
     shallowest = 2.5 * args.dx
     x_last = args.flat + (args.depth - shallowest) / args.slope
     gauges_x = np.arange(3.0 * args.depth, x_last + 1e-9, args.gauge_step)
-    for spec in args.variant or [["defaults"]]:
-        physics = copy.deepcopy(base)
-        for assignment in spec[1:]:
-            _override(physics, assignment)
+    for variant, overrides, physics in variant_physics(args.variant, base):
         wall0 = time.perf_counter()
         try:
             r = run_beach(physics, args.dx, gauges_x, args.window[1], depth_m=args.depth,
                           wave_height_m=args.height, period_s=args.period, beach_slope=args.slope,
                           flat_length_m=args.flat, progress=60.0)
         except Exception as exc:  # an unstable variant is a result, not a crash of the benchmark
-            print(json.dumps({"variant": spec[0], "overrides": spec[1:], "dx_m": args.dx,
+            print(json.dumps({"variant": variant, "overrides": overrides, "dx_m": args.dx,
                               "failed": f"{type(exc).__name__}: {exc}",
                               "wall_s": round(time.perf_counter() - wall0, 1)}), flush=True)
             continue
@@ -101,12 +93,12 @@ def main(argv=None) -> int:
                           args.period, physics["gravity_m_s2"], inner_surf_min_depth_m=shallowest,
                           min_wet_fraction=args.min_wet_fraction)
         if args.save_records is not None:
-            with atomic_path(args.save_records / f"beach_{spec[0]}.npz") as tmp:
+            with atomic_path(args.save_records / f"beach_{variant}.npz") as tmp:
                 with open(tmp, "wb") as fh:
                     np.savez_compressed(fh, times_s=r["times_s"], eta_m=r["eta_m"], gauges_x_m=gauges_x,
                                         still_water_depth_m=r["still_water_depth_m"], window_s=np.asarray(args.window))
         sim = r["sim"]
-        out = {"variant": spec[0], "overrides": spec[1:], "dx_m": args.dx, "depth_m": args.depth,
+        out = {"variant": variant, "overrides": overrides, "dx_m": args.dx, "depth_m": args.depth,
                "wave_height_m": args.height, "period_s": args.period, "beach_slope": args.slope,
                "flat_length_m": args.flat, "window_s": list(args.window), "n_periods": a["n_periods"],
                "threads": args.threads, "n_fluid": sim.n_fluid, "steps": sim.step, "wall_s": round(wall, 1),

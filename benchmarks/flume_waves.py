@@ -25,7 +25,6 @@ times only between processes that ran side by side.
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import sys
 import time
@@ -37,7 +36,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from wave_damping import _override  # noqa: E402  (same KEY=VALUE overrides as the damping benchmark)
+from wave_damping import add_variant_arguments, variant_physics  # noqa: E402  (the damping benchmark's KEY=VALUE overrides)
 
 TARGET_HEIGHT_M = 0.1
 
@@ -51,11 +50,7 @@ def main(argv=None) -> int:
     ap.add_argument("--window", type=float, nargs=2, default=[11.5, 14.5], metavar=("T0", "T1"),
                     help="measurement window [s] (test: 11.5 14.5)")
     ap.add_argument("--second-order", action="store_true", help="Madsen's second-order paddle term")
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--save-records", type=Path, default=None, metavar="DIR",
-                    help="write each variant's gauge records to DIR/flume_<variant>.npz (atomic)")
-    ap.add_argument("--variant", nargs="+", action="append", metavar=("NAME", "KEY=VALUE"),
-                    help="a named set of physics overrides (repeatable)")
+    add_variant_arguments(ap, "flume")
     args = ap.parse_args(argv)
     first, last, step = args.gauges
     if args.dx <= 0 or args.length <= 0 or step <= 0 or last < first or args.threads < 1:
@@ -73,16 +68,13 @@ def main(argv=None) -> int:
     numba.set_num_threads(args.threads)
     base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["physics"]
     gauges_x = np.arange(first, last + 1e-9, step)
-    for spec in args.variant or [["defaults"]]:
-        physics = copy.deepcopy(base)
-        for assignment in spec[1:]:
-            _override(physics, assignment)
+    for variant, overrides, physics in variant_physics(args.variant, base):
         wall0 = time.perf_counter()
         try:
             r = run_flume(physics, args.dx, gauges_x, tuple(args.window), flat_length_m=args.length,
                           second_order=args.second_order)
         except Exception as exc:  # an unstable variant is a result, not a crash of the benchmark
-            print(json.dumps({"variant": spec[0], "overrides": spec[1:], "dx_m": args.dx,
+            print(json.dumps({"variant": variant, "overrides": overrides, "dx_m": args.dx,
                               "second_order": args.second_order, "failed": f"{type(exc).__name__}: {exc}",
                               "wall_s": round(time.perf_counter() - wall0, 1)}), flush=True)
             continue
@@ -95,12 +87,12 @@ def main(argv=None) -> int:
         period_h, _ = wave_statistics(r["times_s"], r["eta_m"], gauges_x, omega, tuple(args.window))
         kernel_period_h, _ = wave_statistics(r["times_s"], r["kernel_eta_m"], gauges_x, omega, tuple(args.window))
         if args.save_records is not None:
-            with atomic_path(args.save_records / f"flume_{spec[0]}.npz") as tmp:
+            with atomic_path(args.save_records / f"flume_{variant}.npz") as tmp:
                 with open(tmp, "wb") as fh:
                     np.savez_compressed(fh, times_s=r["times_s"], eta_m=r["eta_m"], kernel_eta_m=r["kernel_eta_m"],
                                         gauges_x_m=gauges_x, window_s=np.asarray(args.window))
         print(json.dumps({
-            "variant": spec[0], "overrides": spec[1:], "dx_m": args.dx, "length_m": args.length,
+            "variant": variant, "overrides": overrides, "dx_m": args.dx, "length_m": args.length,
             "second_order": args.second_order, "window_s": list(args.window), "threads": args.threads,
             "n_fluid": sim.n_fluid, "steps": sim.step, "wall_s": round(wall, 1),
             "ns_per_particle_step": round(1e9 * wall / (sim.step * sim.n_fluid), 1),

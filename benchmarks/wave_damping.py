@@ -46,6 +46,26 @@ def _override(physics: dict, assignment: str) -> None:
     node[parts[-1]] = yaml.safe_load(text)
 
 
+def add_variant_arguments(ap: argparse.ArgumentParser, records_name: str) -> None:
+    """--threads, --save-records DIR (records DIR/<records_name>_<variant>.npz) and --variant, as
+    benchmarks/flume_waves.py and benchmarks/beach_setup.py take them."""
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--save-records", type=Path, default=None, metavar="DIR",
+                    help=f"write each variant's gauge records to DIR/{records_name}_<variant>.npz (atomic)")
+    ap.add_argument("--variant", nargs="+", action="append", metavar=("NAME", "KEY=VALUE"),
+                    help="a named set of physics overrides (repeatable)")
+
+
+def variant_physics(variants, base_physics: dict):
+    """(name, overrides, physics) per --variant (the defaults when none is given), each physics a
+    deep copy of ``base_physics`` with its KEY=VALUE overrides applied."""
+    for spec in variants or [["defaults"]]:
+        physics = copy.deepcopy(base_physics)
+        for assignment in spec[1:]:
+            _override(physics, assignment)
+        yield spec[0], spec[1:], physics
+
+
 def loss_per_period(b_max_per_period) -> float:
     """1 − exp(slope) of a least-squares line through log max|B| over periods 1, 2, … (period 0
     holds the start-up value B(0) = 1 and is left out)."""
