@@ -725,12 +725,13 @@ def run_beach_setup(physics):
 def _report_beach(a, record_property):
     out = a["outside"]
     resid = a["setup_m"][out] - a["theory_set_down_m"][out]
+    resid_mean, resid_std = (float(np.mean(resid)), float(np.std(resid))) if resid.size else (math.nan, math.nan)
     _report(record_property, breaks=a["breaks"], break_x_m=a["break_x_m"], break_depth_m=a["break_depth_m"],
             break_height_m=a["break_height_m"], n_inner=int(a["inside"].sum()), K_fit=a.get("K_fit"),
             gamma_mean=a.get("gamma_mean"), K_gamma_min=a.get("K_gamma_min"), K_gamma_max=a.get("K_gamma_max"),
             shape_factor_mean=a.get("shape_factor_mean"), K_shape_min=a.get("K_shape_min"),
-            K_shape_max=a.get("K_shape_max"), offshore_setup_minus_theory_mean_m=float(np.mean(resid)),
-            offshore_setup_minus_theory_std_m=float(np.std(resid)), shallowest_gauge_setup_m=float(a["setup_m"][-1]))
+            K_shape_max=a.get("K_shape_max"), offshore_setup_minus_theory_mean_m=resid_mean,
+            offshore_setup_minus_theory_std_m=resid_std, shallowest_gauge_setup_m=float(a["setup_m"][-1]))
     assert a["breaks"], f"no break point over the gauges (largest H {a['break_height_m']:.4f} m offshore)"
     assert a["inside"].sum() >= 3, f"only {int(a['inside'].sum())} wet gauges in the inner surf zone"
 
