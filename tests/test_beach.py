@@ -128,6 +128,7 @@ def test_analyse_setup_without_breaking_has_no_surf_zone():
     decaying[1:] = mean[None, :] + (eta[1:] - mean[None, :]) * np.linspace(1.0, 0.3, x.size)[None, :] * 0.06 / H
     a = analyse_setup(t, decaying, x, h, (9.6, 21.6), 1.2, G)
     assert not a["breaks"] and a["break_index"] == 0 and not a["inside"].any() and "K_fit" not in a
+    assert a["outside"].all() and np.isfinite(a["theory_set_down_m"]).all()  # all of it is outside the breakers
 
 
 def test_analyse_setup_rejects_a_record_not_starting_at_rest():

@@ -703,7 +703,7 @@ def test_standing_wave_keeps_its_amplitude_with_wide_guarded_walls_h2(physics, r
     assert kept[2] >= 0.973, kept
 
 
-# --------------------------------------------------------------------------- (c'') set-up on a plane beach
+# --------------------------------------------------------------------------- (f) set-up on a plane beach (docs/validation.md §3f)
 BEACH = dict(depth_m=0.25, wave_height_m=0.06, period_s=1.2, beach_slope=1.0 / 12.0, flat_length_m=2.5)
 BEACH_DX = 0.015
 BEACH_WINDOW = (9.6, 21.6)  # ten periods, after the waves and their set-up have reached the beach

@@ -152,8 +152,8 @@ def analyse_setup(times_s, eta_m, gauges_x_m, still_water_depth_m, window_s, per
     H (:func:`surfsph.averaging.zero_upcrossing_height`).  The break point is the gauge of largest H;
     when that gauge is offshore (the deepest), the waves do not break over the gauges
     (``breaks`` False) and there is no inner surf zone to fit.
-    Outside the breakers (gauges seaward of it): the theory's set-down from each gauge's own H and
-    k(h).  Inside (gauges shoreward of the break point, in at least ``inner_surf_min_depth_m`` of
+    Outside the breakers (gauges seaward of it; every gauge when the waves do not break): the
+    theory's set-down from each gauge's own H and k(h).  Inside (gauges shoreward of the break point, in at least ``inner_surf_min_depth_m`` of
     still water and wet — their lowest node under water — for at least ``min_wet_fraction`` of the
     window's samples: a gauge that goes dry drops troughs from its mean and fills them with the
     window's minimum in H): η̄ fitted by least squares as a line in h, whose slope −dη̄/dh is the
@@ -178,13 +178,14 @@ def analyse_setup(times_s, eta_m, gauges_x_m, still_water_depth_m, window_s, per
     breaks = bool(h[i_break] < h.max() - 1e-9)  # the largest height stands on the beach, not offshore
     omega = 2.0 * math.pi / period_s
     k = np.array([wavenumber(period_s, float(d), gravity_m_s2) for d in h])
-    outside = np.arange(x.size) < i_break
+    outside = (np.arange(x.size) < i_break) if breaks else np.ones(x.size, dtype=bool)
     theory_set_down = np.where(outside, set_down_m(heights, k, h), np.nan)
     inside = breaks & (np.arange(x.size) > i_break) & (h >= inner_surf_min_depth_m) & np.isfinite(mean_level) \
         & np.isfinite(heights) & (wet_fraction >= min_wet_fraction - 1e-12)
-    result = {"gauges_x_m": x, "still_water_depth_m": h, "setup_m": mean_level, "wave_height_m": heights, "wet_fraction": wet_fraction,
-              "breaks": breaks, "break_index": i_break, "break_x_m": float(x[i_break]), "break_height_m": float(heights[i_break]),
-              "break_depth_m": float(h[i_break]), "theory_set_down_m": theory_set_down,
+    result = {"gauges_x_m": x, "still_water_depth_m": h, "setup_m": mean_level, "wave_height_m": heights,
+              "wet_fraction": wet_fraction, "breaks": breaks, "break_index": i_break, "break_x_m": float(x[i_break]),
+              "break_height_m": float(heights[i_break]), "break_depth_m": float(h[i_break]),
+              "theory_set_down_m": theory_set_down,
               "outside": outside, "inside": inside, "omega_rad_s": omega, "n_periods": n_periods}
     if inside.sum() >= 3:
         slope, intercept = np.polyfit(h[inside], mean_level[inside], 1)
