@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 import time
 from pathlib import Path
@@ -73,6 +74,8 @@ def main(argv=None) -> int:
     from surfsph.beach import analyse_setup, run_beach
 
     numba.set_num_threads(args.threads)
+    # the solver's progress lines (every 60 s of wall time) go to stderr; the JSON results to stdout
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S", stream=sys.stderr)
     base = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["physics"]
     shallowest = 2.5 * args.dx
     x_last = args.flat + (args.depth - shallowest) / args.slope
