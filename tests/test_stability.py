@@ -293,7 +293,7 @@ def test_first_harmonic_height_ignores_what_the_crest_to_trough_height_adds():
 
 @pytest.mark.parametrize("h_over_dx", [1.3, 2.0])
 def test_mass_threshold_gauge_reads_a_still_surface(physics, h_over_dx):
-    """The flume's mass-threshold gauge (stability._Gauges with a grid; methods.md §10: the level
+    """The flume's mass-threshold gauge (stability.WaterLevelGauges with a grid; methods.md §10: the level
     where α = Σ V_b W crosses 0.5 on a vertical line of nodes) on the still lattice of the tank,
     hung from the SWL (top particles dx/2 below it), then with every particle raised by 0.3 dx.
 
@@ -308,15 +308,26 @@ def test_mass_threshold_gauge_reads_a_still_surface(physics, h_over_dx):
     h = sim.settings.smoothing_length_m
     xs = np.array([0.305, 0.505, 0.695])  # inside a lattice column (x = 0.01 + 0.02 j), away from the walls
     for lift in (0.0, 0.3 * dx):
-        gauge = stability._Gauges(xs, dx, grid=sim.grid, smoothing_length_m=h, z_range_m=(0.25, 0.8))
+        gauge = stability.WaterLevelGauges(xs, dx, grid=sim.grid, smoothing_length_m=h, z_range_m=(0.25, 0.8))
         pos = sim.pos.copy()
         pos[:, -1] += lift
         gauge.sample(0, 0.0, pos, sim.vel, sim.rho, np.zeros_like(sim.rho), sim.mass, sim.cell_start)
         level = np.asarray(gauge.eta_kernel[0])
         assert np.all(np.abs(level - (0.5 + lift)) <= 0.04 * h), (lift, (level - 0.5 - lift) / dx)
         np.testing.assert_allclose(gauge.eta[0], 0.5 + lift, atol=1e-9)
+    # one lower end per gauge (the beach's lines start above the local bed): lines of different
+    # lengths read the same surface, and a line starting above the water reads dry (NaN)
+    gauge = stability.WaterLevelGauges(xs, dx, grid=sim.grid, smoothing_length_m=h,
+                                       z_range_m=(np.array([0.25, 0.4, 0.6]), 0.8))
+    gauge.sample(0, 0.0, sim.pos, sim.vel, sim.rho, np.zeros_like(sim.rho), sim.mass, sim.cell_start)
+    level = np.asarray(gauge.eta_kernel[0])
+    assert np.all(np.abs(level[:2] - 0.5) <= 0.04 * h) and math.isnan(level[2]), level
+    assert gauge.t == [0.0]
     with pytest.raises(ValueError, match="z_range_m"):
-        stability._Gauges(xs, dx, grid=sim.grid, smoothing_length_m=h, z_range_m=(0.8, 0.25))
+        stability.WaterLevelGauges(xs, dx, grid=sim.grid, smoothing_length_m=h, z_range_m=(0.8, 0.25))
+    with pytest.raises(ValueError, match="z_range_m"):
+        stability.WaterLevelGauges(xs, dx, grid=sim.grid, smoothing_length_m=h,
+                                   z_range_m=(np.array([0.25, 0.9, 0.25]), 0.8))
 
 
 @pytest.mark.slow

@@ -58,53 +58,6 @@ def setup_slope_factor_from_variance(elevation_variance_m2, total_depth_m):
     return 1.0 / (1.0 + 1.0 / q)
 
 
-class _ColumnGauge:
-    """Mass-threshold water level at one x (methods.md §10): the kernel completeness
-    α = Σ_b V_b W_nb on nodes dx/4 apart from ``z_low_m`` to ``z_high_m``, the level where it
-    crosses 0.5 interpolated linearly (NaN when the lowest node is dry or every node wet)."""
-
-    def __init__(self, x_m, z_low_m, z_high_m, dx_m, grid, smoothing_length_m):
-        from .probes import node_cell_coordinates
-
-        self.levels_m = np.arange(z_low_m, z_high_m + 1e-9, 0.25 * dx_m)
-        self.nodes = np.ascontiguousarray(np.column_stack([np.full(self.levels_m.size, x_m), self.levels_m]))
-        self.node_cells = node_cell_coordinates(self.nodes, grid.origin_m, grid.cell_size_m, grid.shape)
-        self.grid, self.h = grid, float(smoothing_length_m)
-        self.out = np.empty((self.levels_m.size, 6))
-        self.z_nodes = np.ascontiguousarray(self.levels_m[None, :])
-        self.eta_m: list[float] = []
-
-    def sample(self, index, t, pos, vel, rho, p, mass, cell_start):
-        from .probes import gather_probe_samples, water_level_from_alpha
-
-        gather_probe_samples(self.nodes, self.node_cells, pos, vel, rho, p, mass, cell_start,
-                             self.grid.shape, self.h, 0.5, self.out)
-        alpha = self.out[:, 5].reshape(1, 1, self.levels_m.size)
-        self.eta_m.append(float(water_level_from_alpha(alpha, self.z_nodes, 0.5)[0, 0]))
-
-    def flush(self):
-        pass
-
-    def resume(self, index):
-        pass
-
-
-class _Clock:
-    """Records the sample times (the gauges record only levels)."""
-
-    def __init__(self):
-        self.t_s: list[float] = []
-
-    def sample(self, index, t, *arrays):
-        self.t_s.append(float(t))
-
-    def flush(self):
-        pass
-
-    def resume(self, index):
-        pass
-
-
 def run_beach(physics: dict, dx: float, gauges_x_m, end_time_s: float, *, depth_m: float,
               wave_height_m: float, period_s: float, beach_slope: float, flat_length_m: float,
               ramp_periods: float = 2.0, settling_duration_s: float = 0.3,
@@ -117,7 +70,7 @@ def run_beach(physics: dict, dx: float, gauges_x_m, end_time_s: float, *, depth_
     Returns the times, the levels above the SWL (samples × gauges), the local still-water depths,
     the simulation and the paddle motion."""
     from .sph import runner
-    from .stability import build_flume
+    from .stability import WaterLevelGauges, build_flume
 
     gauges_x = np.asarray(gauges_x_m, dtype=np.float64)
     sim, motion = build_flume(physics, dx, wave_height_m=wave_height_m, period_s=period_s, depth_m=depth_m,
@@ -128,17 +81,12 @@ def run_beach(physics: dict, dx: float, gauges_x_m, end_time_s: float, *, depth_
     if np.any(local_depth < 2.0 * dx):
         raise ValueError(f"gauges must stand in at least 2 dx of still water (shallowest {local_depth.min():.4f} m, "
                          f"2 dx = {2 * dx:.4f} m)")
-    clock = _Clock()
-    sim.add_sampler(clock)
-    gauges = []
-    for x, b, d in zip(gauges_x, bed, local_depth):
-        g = _ColumnGauge(float(x), float(b + max(dx, 0.3 * d)), depth_m + 2.5 * wave_height_m, dx, sim.grid,
-                         sim.settings.smoothing_length_m)
-        sim.add_sampler(g)
-        gauges.append(g)
+    gauges = WaterLevelGauges(gauges_x, dx, grid=sim.grid, smoothing_length_m=sim.settings.smoothing_length_m,
+                              z_range_m=(bed + np.maximum(dx, 0.3 * local_depth), depth_m + 2.5 * wave_height_m))
+    sim.add_sampler(gauges)
     runner.run(sim, end_time_s, progress_interval_wall_s=1e9 if progress is None else float(progress))
-    eta = np.column_stack([np.asarray(g.eta_m) for g in gauges]) - depth_m
-    return {"sim": sim, "motion": motion, "times_s": np.asarray(clock.t_s), "eta_m": eta,
+    eta = np.asarray(gauges.eta_kernel) - depth_m
+    return {"sim": sim, "motion": motion, "times_s": np.asarray(gauges.t), "eta_m": eta,
             "gauges_x_m": gauges_x, "still_water_depth_m": local_depth}
 
 

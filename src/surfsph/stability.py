@@ -277,15 +277,17 @@ class _Monitor:
         return float(np.sum(self.sim.mass / self.sim.rho)) / self.volume0 - 1.0
 
 
-class _Gauges:
-    """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2 (also used by
-    tests/test_validation.py).  With ``grid`` (the solver's CellGrid), ``smoothing_length_m`` and
-    ``z_range_m`` also methods.md §10's mass-threshold gauge (``eta_kernel``): a vertical line of
-    fixed nodes dx/4 apart from z_range_m[0] to z_range_m[1] at each x, the kernel completeness
+class WaterLevelGauges:
+    """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2 (the stability
+    sweep's flume, :func:`run_flume` and :func:`surfsph.beach.run_beach` read their levels with
+    it).  With ``grid`` (the solver's CellGrid), ``smoothing_length_m`` and ``z_range_m`` also methods.md §10's mass-threshold gauge (``eta_kernel``): a vertical line of
+    fixed nodes dx/4 apart from z_range_m[0] to z_range_m[1] at each x (each end a number or one
+    per gauge: the beach's lines start just above the local bed), the kernel completeness
     α_n = Σ_b V_b W_nb gathered there (probes.gather_probe_samples) and the level where α crosses
     0.5 interpolated linearly (probes.water_level_from_alpha; NaN when the lowest node is dry or
     every node wet).  Over a still lattice hung from the SWL the two agree; in a moving wave the
-    particle gauge reads a single particle's excursion, the mass threshold a kernel average."""
+    particle gauge reads a single particle's excursion, the mass threshold a kernel average.
+    ``t`` holds the sample times."""
 
     def __init__(self, xs, dx, grid=None, smoothing_length_m: float | None = None, z_range_m=None):
         self.xs, self.dx = np.asarray(xs, dtype=float), dx
@@ -294,17 +296,24 @@ class _Gauges:
         if grid is not None:
             from .probes import node_cell_coordinates
 
-            lo, hi = (float(v) for v in z_range_m)
-            if not (smoothing_length_m and smoothing_length_m > 0 and hi > lo):
+            if z_range_m is None or len(z_range_m) != 2:
+                raise ValueError("the mass-threshold gauge needs z_range_m = (lo, hi)")
+            lo, hi = (np.broadcast_to(np.asarray(v, dtype=float), self.xs.shape) for v in z_range_m)
+            if not (smoothing_length_m and smoothing_length_m > 0 and np.all(hi > lo)):
                 raise ValueError("the mass-threshold gauge needs smoothing_length_m > 0 and z_range_m = (lo, hi), hi > lo")
-            self._levels = np.arange(lo, hi + 1e-9, 0.25 * dx)
-            xs_nodes = np.repeat(self.xs, self._levels.size)
-            zs_nodes = np.tile(self._levels, self.xs.size)
-            self._nodes = np.ascontiguousarray(np.column_stack([xs_nodes, zs_nodes]))
+            columns = [np.arange(a, b + 1e-9, 0.25 * dx) for a, b in zip(lo, hi)]
+            n_levels = max(c.size for c in columns)
+            # node elevations per gauge, bottom to top, NaN above a shorter line's top
+            self._z_nodes = np.full((self.xs.size, n_levels), np.nan)
+            for j, c in enumerate(columns):
+                self._z_nodes[j, :c.size] = c
+            self._is_node = np.isfinite(self._z_nodes)
+            xs_nodes = np.broadcast_to(self.xs[:, None], self._z_nodes.shape)[self._is_node]
+            self._nodes = np.ascontiguousarray(np.column_stack([xs_nodes, self._z_nodes[self._is_node]]))
             self._node_cells = node_cell_coordinates(self._nodes, grid.origin_m, grid.cell_size_m, grid.shape)
             self._h = float(smoothing_length_m)
             self._out = np.empty((self._nodes.shape[0], 6))
-            self._z_nodes = np.ascontiguousarray(np.broadcast_to(self._levels, (self.xs.size, self._levels.size)))
+            self._alpha = np.full((1,) + self._z_nodes.shape, np.nan)
 
     def sample(self, index, t, pos, vel, rho, p, mass, cell_start):
         x, z = pos[:, 0], pos[:, 1]
@@ -319,8 +328,8 @@ class _Gauges:
 
             gather_probe_samples(self._nodes, self._node_cells, pos, vel, rho, p, mass, cell_start,
                                  self._grid.shape, self._h, 0.5, self._out)
-            alpha = self._out[:, 5].reshape(1, self.xs.size, self._levels.size)
-            self.eta_kernel.append(water_level_from_alpha(alpha, self._z_nodes, 0.5)[0])
+            self._alpha[0][self._is_node] = self._out[:, 5]
+            self.eta_kernel.append(water_level_from_alpha(self._alpha, self._z_nodes, 0.5)[0])
 
     def flush(self):
         pass
@@ -386,7 +395,7 @@ def progressive_wave_measures(times_s, eta_m, gauges_x_m, omega_rad_s, window_s)
 
 def run_flume(physics: dict, dx: float, gauges_x, t_window, **flume_kw) -> dict:
     """Run :func:`build_flume` to ``t_window[1]`` and measure its waves at ``gauges_x`` [m]
-    (:class:`_Gauges`, :func:`progressive_wave_measures`; methods.md §13's Biesel check,
+    (:class:`WaterLevelGauges`, :func:`progressive_wave_measures`; methods.md §13's Biesel check,
     tests/test_validation.py).  Returns the simulation, the paddle motion, the heights, the
     celerity and its linear value ω/k, and the first-harmonic heights 2 a₁ per gauge, read by the
     highest-particle gauge, and the same three (``kernel_*``) read by methods.md §10's
@@ -396,8 +405,8 @@ def run_flume(physics: dict, dx: float, gauges_x, t_window, **flume_kw) -> dict:
 
     sim, motion = build_flume(physics, dx, **flume_kw)
     depth = motion.depth_m
-    gauges = _Gauges(gauges_x, dx, grid=sim.grid, smoothing_length_m=sim.settings.smoothing_length_m,
-                     z_range_m=(0.5 * depth, depth + 3.0 * motion.wave_height_m))
+    gauges = WaterLevelGauges(gauges_x, dx, grid=sim.grid, smoothing_length_m=sim.settings.smoothing_length_m,
+                              z_range_m=(0.5 * depth, depth + 3.0 * motion.wave_height_m))
     sim.add_sampler(gauges)
     runner.run(sim, t_window[1], progress_interval_wall_s=1e9)
     eta = np.asarray(gauges.eta) - motion.depth_m
@@ -502,7 +511,7 @@ def run_one(spec: dict, base_physics: dict, scenes_cfg: dict, wall_limit_s: floa
                                   ramp_periods=sc["ramp_periods"], beach_slope=sc["beach_slope"],
                                   settling_duration_s=sc["settling_duration_s"])
         xs = np.arange(sc["gauges_x_min_m"], sc["gauges_x_max_m"] + 1e-9, sc["gauge_spacing_m"])
-        gauges = _Gauges(xs, dx)
+        gauges = WaterLevelGauges(xs, dx)
         sim.add_sampler(gauges)
         t_end = sc["duration_s"]
         chunk = sc["period_s"] / 20.0
