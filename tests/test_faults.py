@@ -464,6 +464,36 @@ def test_full_disk_from_the_cli_exits_4(tmp_path):
     assert out.read_bytes() == before
 
 
+def test_a_failed_write_inside_the_netcdf_library_exits_4(tmp_path):
+    """A real write failure inside netCDF4/HDF5 (no mock): `surfsph bathymetry` under a file-size
+    limit (RLIMIT_FSIZE) below the size of its bathymetry.nc, so the library's own write() fails
+    and it raises RuntimeError("NetCDF: HDF error"), not OSError.  Exit code 4, one line naming the
+    file, no traceback, the earlier bathymetry.nc untouched and no temporary file left."""
+    import resource
+    import signal
+
+    overlay = _write_overlay(tmp_path)
+    out, fig = tmp_path / "bathymetry.nc", tmp_path / "bathymetry.png"
+    argv = ["bathymetry", "--config", str(CONFIG), "--config", str(overlay), "--case", CASE,
+            "--output", str(out), "--figure", str(fig)]
+    ok = _surfsph(argv)
+    assert ok.returncode == 0, ok.stderr[-2000:]
+    before = out.read_bytes()
+    limit = len(before) // 2
+
+    def limit_file_size():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # write() then fails with EFBIG
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    proc = _surfsph(argv, preexec_fn=limit_file_size)
+    assert proc.returncode == 4, proc.stderr[-2000:]
+    line = proc.stderr.strip().splitlines()[-1]
+    assert line.startswith(f"surfsph bathymetry: error: cannot write {out}: the netCDF library failed"), line
+    assert "Traceback" not in proc.stderr
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bathymetry.nc", "bathymetry.png", "faults.yaml"]
+
+
 # =========================================================================== config fuzzing
 def _leaf_paths(obj, path=()):
     if isinstance(obj, dict):

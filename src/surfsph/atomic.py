@@ -24,7 +24,8 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
     """Yield a temporary path next to ``path``; on success rename it onto ``path``.
 
     On any exception the temporary file is removed and ``path`` is left untouched.
-    OSError while writing (full disk, permissions) becomes :class:`OutputError`.
+    OSError while writing (full disk, permissions) becomes :class:`OutputError`, and so does the
+    netCDF library's RuntimeError("NetCDF: ...") of a failed write.
     """
     final = Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
@@ -42,6 +43,14 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
         tmp.unlink(missing_ok=True)
         reason = "disk full" if exc.errno == errno.ENOSPC else (exc.strerror or str(exc))
         raise OutputError(f"cannot write {final}: {reason}; earlier results left intact") from exc
+    except RuntimeError as exc:
+        tmp.unlink(missing_ok=True)
+        if not str(exc).startswith("NetCDF:"):
+            raise
+        # netCDF4 reports a failed write (full disk, file-size limit) as RuntimeError("NetCDF: HDF
+        # error"), not OSError
+        raise OutputError(f"cannot write {final}: the netCDF library failed ({exc}: disk full or a file-size "
+                          "limit?); earlier results left intact") from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
