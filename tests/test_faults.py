@@ -438,16 +438,21 @@ def test_full_disk_stability_table_keeps_earlier_results(tmp_path, monkeypatch):
     assert [r["run_id"] for r in read_csv(path)] == ["000_tank"]
 
 
-def test_full_disk_from_the_cli_exits_4(tmp_path):
-    """`surfsph bathymetry` writing onto a full disk (os.replace raising ENOSPC in surfsph.atomic):
-    exit code 4, one line naming the file, the earlier bathymetry.nc untouched."""
+def _bathymetry_written(tmp_path):
+    """Run `surfsph bathymetry` once into tmp_path; (its argv, the bathymetry.nc path, its bytes)."""
     overlay = _write_overlay(tmp_path)
     out, fig = tmp_path / "bathymetry.nc", tmp_path / "bathymetry.png"
     argv = ["bathymetry", "--config", str(CONFIG), "--config", str(overlay), "--case", CASE,
             "--output", str(out), "--figure", str(fig)]
     ok = _surfsph(argv)
     assert ok.returncode == 0, ok.stderr[-2000:]
-    before = out.read_bytes()
+    return argv, out, out.read_bytes()
+
+
+def test_full_disk_from_the_cli_exits_4(tmp_path):
+    """`surfsph bathymetry` writing onto a full disk (os.replace raising ENOSPC in surfsph.atomic):
+    exit code 4, one line naming the file, the earlier bathymetry.nc untouched."""
+    argv, out, before = _bathymetry_written(tmp_path)
     code = ("import errno, os, sys, surfsph.atomic as a\n"
             "class O:\n"
             "    def __getattr__(self, n): return getattr(os, n)\n"
@@ -472,13 +477,7 @@ def test_a_failed_write_inside_the_netcdf_library_exits_4(tmp_path):
     import resource
     import signal
 
-    overlay = _write_overlay(tmp_path)
-    out, fig = tmp_path / "bathymetry.nc", tmp_path / "bathymetry.png"
-    argv = ["bathymetry", "--config", str(CONFIG), "--config", str(overlay), "--case", CASE,
-            "--output", str(out), "--figure", str(fig)]
-    ok = _surfsph(argv)
-    assert ok.returncode == 0, ok.stderr[-2000:]
-    before = out.read_bytes()
+    argv, out, before = _bathymetry_written(tmp_path)
     limit = len(before) // 2
 
     def limit_file_size():
