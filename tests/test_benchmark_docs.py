@@ -43,3 +43,66 @@ def test_wave_damping_records_an_unstable_variant_and_runs_the_rest():
     assert [d["variant"] for d in lines] == ["boom", "ok"]
     assert "unstable at step" in lines[0]["unstable"] and "loss_per_period" not in lines[0]
     assert "unstable" not in lines[1] and 0.0 < lines[1]["b_max_per_period"][1] <= 1.05
+
+
+def _readme_row(text: str, after: str, label: str) -> list[float]:
+    """The numbers of the first README table row starting with ``label`` after the line ``after``."""
+    tail = text[text.index(after):]
+    row = next(line for line in tail.splitlines() if line.startswith(f"| {label} |"))
+    return [float(c.replace("−", "-").replace("+", "")) for c in row.strip("|").split("|")[1:]]
+
+
+def test_the_3d_reference_windows_file_is_the_readme_tables():
+    """docs/test3_mirror_dx0.04_windows_readme.json (benchmarks/compare_windows.py's reference for
+    the lost test3_mirror run) holds exactly the README's 3D table rows."""
+    text = (ROOT / "README.md").read_text()
+    ref = {w["name"]: w for w in json.loads((ROOT / "docs" / "test3_mirror_dx0.04_windows_readme.json").read_text())["windows"]}
+    tables = {"w2p5_4": ("## The 0.04 m test 3* run in 3D",
+                         "3D with mirror walls (`test3_mirror`, tenth session), y = 1.5 m", "3D with mirror walls, y = 3.5 m"),
+              "w7_10": ("Twelfth session, two periods later", "3D mirror walls, y = 1.5 m", "3D mirror walls, y = 3.5 m"),
+              "w11p5_14p5": ("Thirteenth session, four periods later", "3D mirror walls, y = 1.5 m",
+                             "3D mirror walls, y = 3.5 m")}
+    for name, (after, label_1, label_3) in tables.items():
+        lines = {ln["y_m"]: ln for ln in ref[name]["lines"]}
+        assert _readme_row(text, after, label_1) == lines[1.5]["mean_zero_upcrossing_height_m"], name
+        assert _readme_row(text, after, label_3) == lines[3.5]["mean_zero_upcrossing_height_m"], name
+    after = "Thirteenth session, four periods later"
+    for y, label in ((1.5, "mean level [mm], 3D y = 1.5 m"), (3.5, "mean level [mm], 3D y = 3.5 m")):
+        setup_mm = [round(1e3 * v, 1) for v in {ln["y_m"]: ln for ln in ref["w11p5_14p5"]["lines"]}[y]["setup_m"]]
+        assert _readme_row(text, after, label) == setup_mm
+
+
+def test_compare_windows_reads_a_means_file_and_its_differences(tmp_path):
+    """compare_windows.py on a small means.nc: against its own windows file every difference is 0;
+    a reference 0.01 m higher at one station gives ΔH = −0.01 m there and nowhere else; the line
+    spread is |H(y1) − H(y2)|; a missing line is a one-line error."""
+    import numpy as np
+    import xarray as xr
+
+    gx = np.array([0.5, 1.0, 0.5, 1.0])
+    gy = np.array([1.5, 1.5, 3.5, 3.5])
+    heights = np.array([[0.15, 0.12, 0.14, 0.10], [0.20, 0.18, 0.19, 0.18]])
+    ds = xr.Dataset({"gauge_x": ("gauge", gx), "gauge_y": ("gauge", gy),
+                     "window_name": ("window", np.array(["a", "b"])),
+                     "window_start_s": ("window", [2.5, 7.0]), "window_end_s": ("window", [4.0, 10.0]),
+                     "gauge_wave_height": (("window", "gauge"), heights),
+                     "gauge_setup": (("window", "gauge"), 1e-3 * np.arange(8.0).reshape(2, 4))})
+    means = tmp_path / "means.nc"
+    ds.to_netcdf(means)
+    script = [sys.executable, str(ROOT / "benchmarks" / "compare_windows.py"), str(means)]
+    own = tmp_path / "own.json"
+    subprocess.run([*script, "--write-json", str(own)], check=True, capture_output=True, text=True)
+    out = subprocess.run([*script, "--reference", str(own)], check=True, capture_output=True, text=True).stdout
+    rows = [json.loads(line) for line in out.splitlines()]
+    assert [r["window"] for r in rows] == ["a", "b"]
+    assert all(ln["max_abs_height_diff_m"] == 0 and ln["max_abs_setup_diff_m"] == 0 for r in rows for ln in r["lines"])
+    assert rows[0]["run_line_spread_max_m"] == 0.02 and rows[0]["run_line_spread_mean_m"] == 0.015
+    ref = json.loads(own.read_text())
+    ref["windows"][1]["lines"][1]["mean_zero_upcrossing_height_m"][0] += 0.01
+    shifted = tmp_path / "shifted.json"
+    shifted.write_text(json.dumps(ref))
+    out = subprocess.run([*script, "--reference", str(shifted)], check=True, capture_output=True, text=True).stdout
+    b = [json.loads(line) for line in out.splitlines()][1]
+    assert b["lines"][1]["height_diff_m"] == [-0.01, 0.0] and b["lines"][0]["max_abs_height_diff_m"] == 0
+    bad = subprocess.run([*script, "--lines", "2.5"], capture_output=True, text=True)
+    assert bad.returncode != 0 and "no gauge line at y = 2.5 m" in bad.stderr.strip().splitlines()[-1]
