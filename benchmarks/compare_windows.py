@@ -6,8 +6,8 @@ windows file of the same layout (``docs/*_windows_*.json``: windows[] of name, s
 lines[] of y_m, x_m, mean_zero_upcrossing_height_m and optionally setup_m) at the reference's
 stations.  One JSON object per window that both have: per line ΔH = H_run − H_ref and Δη̄ (max
 and mean |Δ|), and the spread |H(y1) − H(y2)| between the first two lines in the run and in the
-reference.  Over the y-uniform offshore flat the lines should read the same waves, so that spread
-is a run's own scatter: an option "changes nothing beyond the scatter" when its |ΔH| stays within it.
+reference.  Over the y-uniform offshore flat (``--x-max``) the lines should read the same waves, so
+that spread is a run's own scatter: an option "changes nothing beyond the scatter" when its |ΔH| stays within it.
 ``--write-json`` writes the run's own windows file (every gauge of each line) for later comparisons.
 
     python benchmarks/compare_windows.py results/test3_mirror_sps5/dx0.04/means.nc \\
@@ -59,9 +59,9 @@ def _at(line: dict, key: str, x: float):
     return None
 
 
-def compare(run: list[dict], reference: list[dict]) -> list[dict]:
-    """Per window present in both: per reference line ΔH and Δ set-up at its stations, and the
-    spread between the first two lines in run and reference."""
+def compare(run: list[dict], reference: list[dict], x_max_m: float = math.inf) -> list[dict]:
+    """Per window present in both: per reference line ΔH and Δ set-up at its stations up to
+    ``x_max_m``, and the spread between the first two lines in run and reference."""
     by_name = {w["name"]: w for w in run}
     results = []
     for ref_w in reference:
@@ -78,20 +78,22 @@ def compare(run: list[dict], reference: list[dict]) -> list[dict]:
             if line is None:
                 raise SystemExit(f"compare_windows: the run has no line at y = {ref_line['y_m']:g} m "
                                  "(give it with --lines)")
-            xs = ref_line["x_m"]
+            keep = [i for i, x in enumerate(ref_line["x_m"]) if x <= x_max_m + 1e-9]
+            xs = [ref_line["x_m"][i] for i in keep]
+            h_ref = [ref_line["mean_zero_upcrossing_height_m"][i] for i in keep]
             h_run = [_at(line, "mean_zero_upcrossing_height_m", x) for x in xs]
-            dh = [None if a is None or b is None else round(a - b, 4)
-                  for a, b in zip(h_run, ref_line["mean_zero_upcrossing_height_m"])]
+            dh = [None if a is None or b is None else round(a - b, 4) for a, b in zip(h_run, h_ref)]
             entry = {"y_m": ref_line["y_m"], "x_m": xs, "height_m": h_run, "height_diff_m": dh,
                      "max_abs_height_diff_m": max(map(abs, _finite(dh)), default=None),
                      "mean_abs_height_diff_m": _mean_abs(dh)}
             if ref_line.get("setup_m"):
                 s_run = [_at(line, "setup_m", x) for x in xs]
-                ds_ = [None if a is None or b is None else round(a - b, 5) for a, b in zip(s_run, ref_line["setup_m"])]
+                s_ref = [ref_line["setup_m"][i] for i in keep]
+                ds_ = [None if a is None or b is None else round(a - b, 5) for a, b in zip(s_run, s_ref)]
                 entry.update({"setup_m": s_run, "setup_diff_m": ds_,
                               "max_abs_setup_diff_m": max(map(abs, _finite(ds_)), default=None),
                               "mean_abs_setup_diff_m": _mean_abs(ds_)})
-            heights[ref_line["y_m"]] = (xs, h_run, ref_line["mean_zero_upcrossing_height_m"])
+            heights[ref_line["y_m"]] = (xs, h_run, h_ref)
             row["lines"].append(entry)
         if len(heights) >= 2:
             (xs1, run1, ref1), (xs2, run2, ref2) = list(heights.values())[:2]
@@ -117,6 +119,9 @@ def main(argv=None) -> int:
     ap.add_argument("means", type=Path, help="means.nc of the run (surfsph average)")
     ap.add_argument("--reference", type=Path, help="windows file of the reference run (docs/*_windows_*.json)")
     ap.add_argument("--lines", type=float, nargs="+", default=[1.5, 3.5], help="gauge lines y [m] (default 1.5 3.5)")
+    ap.add_argument("--x-max", type=float, default=math.inf,
+                    help="compare only stations with x <= X [m] (e.g. the y-uniform offshore flat, where the "
+                         "lines' spread is the run's own scatter)")
     ap.add_argument("--write-json", type=Path, help="write the run's windows file here")
     ap.add_argument("--run", default="", help="text for the written file's 'run' field")
     ap.add_argument("--source", default="", help="text for the written file's 'source' field")
@@ -136,7 +141,7 @@ def main(argv=None) -> int:
             reference = json.loads(args.reference.read_text())["windows"]
         except (ValueError, KeyError, TypeError) as exc:
             ap.error(f"{args.reference}: not a windows file ({exc})")
-        for row in compare(windows, reference):
+        for row in compare(windows, reference, args.x_max):
             print(json.dumps(row), flush=True)
     return 0
 

@@ -106,3 +106,7 @@ def test_compare_windows_reads_a_means_file_and_its_differences(tmp_path):
     assert b["lines"][1]["height_diff_m"] == [-0.01, 0.0] and b["lines"][0]["max_abs_height_diff_m"] == 0
     bad = subprocess.run([*script, "--lines", "2.5"], capture_output=True, text=True)
     assert bad.returncode != 0 and "no gauge line at y = 2.5 m" in bad.stderr.strip().splitlines()[-1]
+    cut = subprocess.run([*script, "--reference", str(shifted), "--x-max", "0.7"], check=True, capture_output=True,
+                         text=True).stdout
+    b = [json.loads(line) for line in cut.splitlines()][1]
+    assert b["lines"][1]["x_m"] == [0.5] and b["lines"][1]["height_diff_m"] == [-0.01]
