@@ -280,9 +280,10 @@ class _Monitor:
 class WaterLevelGauges:
     """Water level at fixed x: highest fluid particle within dx/2 of x, plus dx/2 (the stability
     sweep's flume, :func:`run_flume` and :func:`surfsph.beach.run_beach` read their levels with
-    it).  With ``grid`` (the solver's CellGrid), ``smoothing_length_m`` and ``z_range_m`` also methods.md §10's mass-threshold gauge (``eta_kernel``): a vertical line of
-    fixed nodes dx/4 apart from z_range_m[0] to z_range_m[1] at each x (each end a number or one
-    per gauge: the beach's lines start just above the local bed), the kernel completeness
+    it).  With ``grid`` (the solver's CellGrid), ``smoothing_length_m`` and ``z_range_m`` also
+    methods.md §10's mass-threshold gauge (``eta_kernel``): a vertical line of fixed nodes dx/4
+    apart from z_range_m[0] to z_range_m[1] at each x (each end a number or one per gauge: the
+    beach's lines start just above the local bed), the kernel completeness
     α_n = Σ_b V_b W_nb gathered there (probes.gather_probe_samples) and the level where α crosses
     0.5 interpolated linearly (probes.water_level_from_alpha; NaN when the lowest node is dry or
     every node wet).  Over a still lattice hung from the SWL the two agree; in a moving wave the
