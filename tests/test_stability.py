@@ -293,8 +293,8 @@ def test_first_harmonic_height_ignores_what_the_crest_to_trough_height_adds():
 
 @pytest.mark.parametrize("h_over_dx", [1.3, 2.0])
 def test_mass_threshold_gauge_reads_a_still_surface(physics, h_over_dx):
-    """The flume's mass-threshold gauge (stability.WaterLevelGauges with a grid; methods.md §10: the level
-    where α = Σ V_b W crosses 0.5 on a vertical line of nodes) on the still lattice of the tank,
+    """The flume's mass-threshold gauge (stability.WaterLevelGauges with a grid; methods.md §10:
+    the level where α = Σ V_b W crosses 0.5 on a vertical line of nodes) on the still lattice of the tank,
     hung from the SWL (top particles dx/2 below it), then with every particle raised by 0.3 dx.
 
     For a continuum half-space α = ½ exactly at the interface; the lattice's quadrature error of
