@@ -31,9 +31,10 @@ def run_windows(means_path: Path, lines_y_m) -> list[dict]:
     """The windows of a means.nc as the windows-file layout (heights m, set-up m), every gauge of
     each line sorted by x."""
     import numpy as np
-    import xarray as xr
 
-    with xr.open_dataset(means_path) as ds:
+    from surfsph.averaging import open_means
+
+    with open_means(means_path) as ds:
         gx, gy = ds["gauge_x"].values, ds["gauge_y"].values
         out = []
         for iw, name in enumerate(ds["window_name"].values):
@@ -129,9 +130,14 @@ def main(argv=None) -> int:
     for path in [args.means] + ([args.reference] if args.reference else []):
         if not path.is_file():
             ap.error(f"{path}: no such file")
-    windows = run_windows(args.means, args.lines)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+    from surfsph.errors import DataError
+
+    try:
+        windows = run_windows(args.means, args.lines)
+    except DataError as exc:
+        ap.error(str(exc))
     if args.write_json:
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
         from surfsph.atomic import write_text_atomic
 
         write_text_atomic(args.write_json, json.dumps({"run": args.run, "source": args.source, "windows": windows},

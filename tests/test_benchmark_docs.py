@@ -106,6 +106,9 @@ def test_compare_windows_reads_a_means_file_and_its_differences(tmp_path):
     assert b["lines"][1]["height_diff_m"] == [-0.01, 0.0] and b["lines"][0]["max_abs_height_diff_m"] == 0
     bad = subprocess.run([*script, "--lines", "2.5"], capture_output=True, text=True)
     assert bad.returncode != 0 and "no gauge line at y = 2.5 m" in bad.stderr.strip().splitlines()[-1]
+    (tmp_path / "text.nc").write_text("not netCDF\n")
+    bad = subprocess.run([*script[:-1], str(tmp_path / "text.nc")], capture_output=True, text=True)
+    assert bad.returncode == 2 and "cannot be read as netCDF" in bad.stderr.strip().splitlines()[-1], bad.stderr
     cut = subprocess.run([*script, "--reference", str(shifted), "--x-max", "0.7"], check=True, capture_output=True,
                          text=True).stdout
     b = [json.loads(line) for line in cut.splitlines()][1]
