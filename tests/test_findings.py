@@ -50,7 +50,8 @@ def rip_fields(X, Y, sign=1.0, A=0.05, B=0.03):
     return U, V, Om
 
 
-def make_means(path, sign=1.0, dimensions=3, wave_scale=1.0):
+def make_means(path, sign=1.0, dimensions=3, wave_scale=1.0, offshore_decay=0.0, set_down=-0.002,
+               setup_at_break=0.004):
     gx = np.round(np.arange(7.0, 18.41, 0.2), 6)
     gy = np.round(np.arange(0.1, 3.91, 0.2), 6) if dimensions == 3 else np.array([1.5])
     X, Y = np.meshgrid(gx, gy)
@@ -60,9 +61,11 @@ def make_means(path, sign=1.0, dimensions=3, wave_scale=1.0):
     gauge_x = np.concatenate([np.arange(0.5, 17.01, 0.25)] * 2)
     gauge_y = np.repeat([1.5, 3.5], gauge_x.size // 2)
     # shoaling to a break point at x = 11 m, then decay; set-down offshore, set-up shoreward
+    # (offshore_decay > 0: the waves also decay along the flat, so the largest is next to the paddle)
     gh = wave_scale * H_TARGET * np.where(gauge_x <= 11.0, 1.0 + 0.02 * np.maximum(gauge_x - X_BAR, 0),
                                           (1.0 + 0.06) * np.exp(-(gauge_x - 11.0) / 3.0))
-    gs = np.where(gauge_x <= 11.0, -0.002, 0.004 + 0.001 * (gauge_x - 11.0))
+    gh *= 1.0 + offshore_decay * np.maximum(X_BAR - gauge_x, 0.0)
+    gs = np.where(gauge_x <= 11.0, set_down, setup_at_break + 0.001 * (gauge_x - 11.0))
     data = {
         "window_name": ("window", np.array(["last10", "t40"], dtype=object)),
         "window_start_s": ("window", [25.0, 38.5]), "window_end_s": ("window", [40.0, 40.0]),
@@ -155,6 +158,23 @@ def test_offshore_wave_height_outside_tolerance_fails(tmp_path):
     c = checks["offshore_wave_height"]
     assert c["passed"] is False
     assert c["measured"]["relative_error"] == pytest.approx(0.85 * 1.0 - 1.0, abs=0.02)
+
+
+def test_break_point_is_the_highest_wave_on_the_bar_not_next_to_the_paddle(tmp_path):
+    """Waves decaying along the flat (largest at x = 0.5 m) and shoaling to a break at 11 m over the
+    bar, with a set-down of 6 mm seaward of the break: the set-up shoreward of the break passes (with
+    the paddle's gauge as the break point the set-down would dominate the mean and it would fail);
+    a set-down shoreward of the break fails."""
+    checks = by_name(compute_findings(make_means(tmp_path / "a.nc", offshore_decay=0.05, set_down=-0.006),
+                                      case_cfg(), 0.02))
+    c = checks["setup_positive_shoreward_of_break"]
+    assert c["passed"] is True
+    for line in c["measured"]["lines"].values():
+        assert line["break_x_m"] == pytest.approx(11.0) and line["largest_wave_x_m"] == pytest.approx(0.5)
+        assert line["mean_setup_shoreward_m"] > 0
+    checks = by_name(compute_findings(make_means(tmp_path / "b.nc", offshore_decay=0.05, setup_at_break=-0.01),
+                                      case_cfg(), 0.02))
+    assert checks["setup_positive_shoreward_of_break"]["passed"] is False
 
 
 def test_linear_fit_r_squared():

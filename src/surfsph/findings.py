@@ -28,7 +28,10 @@ Checks
   offshore_wave_height             gauges with 3 h0 ≤ x < x_bar (h0 = SWL, the offshore depth; beyond
                                    the piston's evanescent modes): |H̄ / H − 1| ≤ 0.10
   setup_positive_shoreward_of_break on each gauge line, the mean set-up at the gauges shoreward of the
-                                   highest wave (break point) > 0
+                                   break point > 0; the break point is the highest wave at x ≥ x_bar
+                                   (the seed §V: "the waves break on the bar"; over the flat offshore
+                                   bed the waves only decay, so the highest wave there, next to the
+                                   paddle, is no break point)
 """
 
 from __future__ import annotations
@@ -219,9 +222,10 @@ def check_offshore_wave_height(means, w, reg: _Regions, target_height_m: float, 
     return _check("offshore_wave_height", abs(rel) <= WAVE_HEIGHT_TOLERANCE, measured, crit)
 
 
-def check_setup_shoreward_of_break(means, w) -> dict:
-    crit = ("on each gauge line (one y), the break point is the gauge with the largest wave height; "
-            "the mean set-up over the wet gauges shoreward of it > 0")
+def check_setup_shoreward_of_break(means, w, reg: _Regions) -> dict:
+    crit = (f"on each gauge line (one y), the break point is the gauge with the largest wave height at "
+            f"x >= {reg.x_bar:g} m (where the bed starts to rise: the waves break on the bar); the mean "
+            f"set-up over the wet gauges shoreward of it > 0")
     if (why := _missing(means, ["gauge_x", "gauge_y", "gauge_wave_height", "gauge_setup"])):
         return _check("setup_positive_shoreward_of_break", None, {"reason": why}, crit)
     gx, gy = means["gauge_x"].values, means["gauge_y"].values
@@ -231,13 +235,18 @@ def check_setup_shoreward_of_break(means, w) -> dict:
     results = []
     for y in np.unique(np.round(gy, 6)):
         on = np.isclose(gy, y, atol=1e-6)
-        if not np.isfinite(H[on]).any():
+        shoaling = on & (gx >= reg.x_bar) & np.isfinite(H)
+        if not shoaling.any():
             continue
-        idx = np.flatnonzero(on)
-        ib = idx[np.nanargmax(H[on])]
+        idx = np.flatnonzero(shoaling)
+        ib = idx[np.argmax(H[shoaling])]
         shore = on & (gx > gx[ib]) & np.isfinite(S)
         entry = {"break_x_m": float(gx[ib]), "break_wave_height_m": float(H[ib]),
                  "n_gauges_shoreward": int(shore.sum())}
+        if np.isfinite(H[on]).any():
+            iall = np.flatnonzero(on)[np.nanargmax(H[on])]
+            entry["largest_wave_x_m"] = float(gx[iall])
+            entry["largest_wave_height_m"] = float(H[iall])
         if shore.any():
             entry["mean_setup_shoreward_m"] = float(S[shore].mean())
             entry["passed"] = bool(S[shore].mean() > 0)
@@ -264,7 +273,7 @@ def compute_findings(means_path, case_cfg: dict, dx: float | None = None) -> dic
             check_setup_behind_bar(means, w, reg, three_d),
             check_rip_near_bed(means, w, reg, three_d),
             check_offshore_wave_height(means, w, reg, float(case_cfg["waves"]["height_m"]), swl),
-            check_setup_shoreward_of_break(means, w),
+            check_setup_shoreward_of_break(means, w, reg),
         ]
     return _clean({"case": case_cfg["name"], "dx": dx, "window": window, "checks": checks})
 
