@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import errno
+import json
 import os
 import shutil
 import signal
@@ -150,6 +151,58 @@ def test_sigterm_checkpoints_stops_and_resumes(reference, tmp_path):
     assert again.returncode == 0, again.stderr[-2000:]
     assert _surfsph(_extract_argv(overlay, run_dir, tmp_path / "probes")).returncode == 0
     _assert_same(ref, _probe_data(tmp_path / "probes"), "SIGTERM")
+    # the run's cost record: both invocations, contiguous, their totals in complete.json
+    first, second = _invocations(run_dir)
+    assert first["stopped_by"] == "SIGTERM" and not first["complete"] and second["complete"]
+    assert first["step_start"] == 0 and first["step_end"] == second["step_start"] > 0
+    assert first["time_end_s"] == second["time_start_s"]
+    done = json.loads((run_dir / "complete.json").read_text())
+    totals = done["all_invocations"]
+    assert totals["invocations"] == 2 and totals["steps"] == done["steps"] == second["step_end"]
+    assert totals["wall_s"] == pytest.approx(first["wall_s"] + second["wall_s"], rel=1e-12)
+
+
+def _invocations(run_dir: Path) -> list[dict]:
+    return [json.loads(line) for line in (run_dir / "invocations.jsonl").read_text().splitlines()]
+
+
+def test_an_uninterrupted_run_records_one_invocation(reference):
+    _, run_dir, _, wall = reference
+    (rec,) = _invocations(run_dir)
+    done = json.loads((run_dir / "complete.json").read_text())
+    assert rec["complete"] and rec["stopped_by"] is None and rec["step_start"] == 0
+    assert rec["step_end"] == done["steps"] == done["all_invocations"]["steps"]
+    assert rec["time_end_s"] == done["time_s"] and rec["numba_threads"] == 1
+    assert 0 < rec["wall_s"] < wall  # the process's wall time includes start-up and the scene build
+
+
+def test_a_fresh_start_drops_an_earlier_runs_cost_record(reference, tmp_path):
+    """A run directory whose checkpoint was deleted starts again from t = −settling: the old
+    invocation records belong to another run and are dropped, not added to."""
+    overlay, ref_run, _, _ = reference
+    run_dir = tmp_path / "run"
+    shutil.copytree(ref_run, run_dir)
+    for name in ("checkpoint.npz", "complete.json"):
+        (run_dir / name).unlink()
+    proc = _surfsph(_simulate_argv(overlay, run_dir))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (rec,) = _invocations(run_dir)
+    assert rec["step_start"] == 0 and rec["complete"]
+
+
+@pytest.mark.parametrize("content", ["not json\n", '{"wall_s": 1.0}\n', '{"wall_s": "x", "build_s": 0, '
+                                     '"step_start": 0, "step_end": 1, "time_start_s": 0, "time_end_s": 1}\n'])
+def test_a_bad_cost_record_is_refused_before_the_run(reference, tmp_path, capsys, content):
+    overlay, ref_run, _, _ = reference
+    run_dir = tmp_path / "run"
+    shutil.copytree(ref_run, run_dir)
+    (run_dir / "complete.json").unlink()
+    bad = run_dir / "invocations.jsonl"
+    bad.write_text(content)
+    before = (run_dir / "checkpoint.npz").read_bytes()
+    rc, err = _run_cli(_simulate_argv(overlay, run_dir), capsys)
+    _check_one_line(rc, err, bad, content)
+    assert bad.read_text() == content and (run_dir / "checkpoint.npz").read_bytes() == before
 
 
 # =========================================================================== kill -9

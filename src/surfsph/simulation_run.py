@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import logging
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numba
@@ -35,11 +36,54 @@ def checkpoint_hash(case_cfg: dict, particle_spacing_m: float) -> str:
     return config_hash(frag)
 
 
+#: One JSON line per finished invocation of a run (``record_invocation``).
+INVOCATIONS_FILE = "invocations.jsonl"
+
+
+def read_invocations(path) -> list[dict]:
+    """The invocation records of ``path`` (``record_invocation``); [] when the file does not exist.
+    A line that is not a JSON record with the fields the totals use is a DataError naming it."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    records = []
+    for k, line in enumerate(path.read_text().splitlines(), 1):
+        try:
+            rec = json.loads(line)
+            float(rec["wall_s"]), float(rec["build_s"]), int(rec["step_start"]), int(rec["step_end"])
+            float(rec["time_start_s"]), float(rec["time_end_s"])
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+            raise DataError(f"{path}: line {k} is not an invocation record ({type(exc).__name__}: {exc}); "
+                            f"delete the file to start the run's cost record afresh") from None
+        records.append(rec)
+    return records
+
+
+def record_invocation(path, earlier: list[dict], record: dict) -> dict:
+    """Write ``earlier`` + ``record`` to ``path`` (one JSON line each, atomically) and return the
+    totals over them: ``{"invocations", "wall_s", "build_s", "steps", "simulated_s"}``.
+
+    An invocation is recorded when it ends by itself (done, ``--stop-after-wall``, SIGTERM/SIGINT);
+    one killed outright (SIGKILL, power loss) leaves no record, and the next resumes from the last
+    checkpoint, so the work it had done past that checkpoint is done again and its wall time is not
+    in the totals.
+    """
+    records = [*earlier, record]
+    write_text_atomic(path, "".join(json.dumps(r, default=str) + "\n" for r in records))
+    return {"invocations": len(records),
+            "wall_s": sum(float(r["wall_s"]) for r in records),
+            "build_s": sum(float(r["build_s"]) for r in records),
+            "steps": sum(int(r["step_end"]) - int(r["step_start"]) for r in records),
+            "simulated_s": sum(float(r["time_end_s"]) - float(r["time_start_s"]) for r in records)}
+
+
 def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: float,
              stop_after_wall_s: float | None = None) -> dict:
     """Build, resume if possible, and run a case to ``duration_s``; returns the run summary."""
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    invocations_path = run_dir / INVOCATIONS_FILE
+    earlier_invocations = read_invocations(invocations_path)  # a bad file stops the run before it starts
     run_cfg = case_cfg["run"]
     period = case_cfg["waves"]["period_s"]
     sample_interval = period / run_cfg["probe_samples_per_period"]
@@ -75,15 +119,19 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
     sim.add_sampler(sampler)
     diagnostics = runner.DiagnosticsLog(run_dir / "diagnostics.csv")
     resumed = runner.resume_if_possible(sim, checkpoint_path, ckpt_hash, diagnostics)
+    if not resumed:
+        earlier_invocations = []  # a fresh start: records of an earlier run in this directory do not count
     build_s = time.perf_counter() - t_build
     step0, t_sim0 = sim.step, sim.time_s
     t0 = time.perf_counter()
+    started_utc = datetime.now(timezone.utc)
     complete = runner.run(sim, duration_s, checkpoint_path=checkpoint_path, config_hash=ckpt_hash,
                           checkpoint_interval_wall_s=run_cfg["checkpoint_interval_wall_s"],
                           diagnostics=diagnostics, diagnostics_interval_steps=run_cfg["diagnostics_interval_steps"],
                           progress_interval_wall_s=run_cfg["progress_interval_wall_s"],
                           stop_after_wall_s=stop_after_wall_s)
     wall = time.perf_counter() - t0
+    ended_utc = datetime.now(timezone.utc)
     steps = sim.step - step0
     n_particles = counts["n_fluid"]
     summary = {
@@ -96,6 +144,13 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
                             "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1)},
         "counts": counts, "surfsph_version": __version__, "git_revision": git_revision(),
     }
+    record = {"started_utc": started_utc.isoformat(timespec="seconds"),
+              "ended_utc": ended_utc.isoformat(timespec="seconds"),
+              "step_start": step0, "step_end": sim.step, "time_start_s": t_sim0, "time_end_s": sim.time_s,
+              "wall_s": wall, "build_s": build_s, "numba_threads": counts["numba_threads"],
+              "stopped_by": summary["stopped_by"], "complete": summary["complete"],
+              "git_revision": summary["git_revision"]}
+    summary["all_invocations"] = record_invocation(invocations_path, earlier_invocations, record)
     if complete:
         write_text_atomic(run_dir / "complete.json", json.dumps(summary, indent=2, default=str))
     return summary
