@@ -144,7 +144,7 @@ def test_two_dimensional_case_marks_3d_checks_not_applicable(tmp_path):
     out = tmp_path / "findings.json"
     write_findings(make_means(tmp_path / "means.nc", dimensions=2), case_cfg(2), out, 0.02)
     res = json.loads(out.read_text())
-    assert set(res) == {"case", "dx", "window", "checks"}
+    assert set(res) == {"case", "dx", "window", "checks", "by_window"}
     checks = by_name(res)
     for name in ("rip_offshore_in_channel", "rip_strengthens_toward_side_wall",
                  "circulation_cells_rotate_opposite", "setup_higher_behind_bar", "rip_stronger_near_bed"):
@@ -175,6 +175,33 @@ def test_break_point_is_the_highest_wave_on_the_bar_not_next_to_the_paddle(tmp_p
     checks = by_name(compute_findings(make_means(tmp_path / "b.nc", offshore_decay=0.05, setup_at_break=-0.01),
                                       case_cfg(), 0.02))
     assert checks["setup_positive_shoreward_of_break"]["passed"] is False
+
+
+def test_findings_by_window_follow_each_window(tmp_path):
+    """A means file whose second window holds the mirror-image circulation: by window, the first
+    passes all seven checks and the second fails the five rip checks, with the headline numbers
+    reversed in sign; the primary window's checks equal the first row's."""
+    good = make_means(tmp_path / "good.nc")
+    mirror = make_means(tmp_path / "mirror.nc", sign=-1.0)
+    with xr.open_dataset(good) as a, xr.open_dataset(mirror) as b:
+        mixed = a.load().copy()
+        b = b.load()
+        for name, var in mixed.data_vars.items():
+            if "window" in var.dims and name not in ("window_name", "window_start_s", "window_end_s"):
+                mixed[name] = xr.concat([var.isel(window=0), b[name].isel(window=1)], dim="window")
+    path = tmp_path / "mixed.nc"
+    mixed.to_netcdf(path, engine="netcdf4")
+    res = compute_findings(path, case_cfg(), 0.02)
+    first, second = res["by_window"]
+    assert (first["window"], second["window"]) == ("last10", "t40")
+    assert (first["start_s"], first["end_s"], second["start_s"]) == (25.0, 40.0, 38.5)
+    assert first["n_passed"] == first["n_applicable"] == 7 and second["n_passed"] == 2
+    assert first["passed"] == {c["name"]: c["passed"] for c in res["checks"]}
+    assert second["passed"]["rip_offshore_in_channel"] is False and second["passed"]["offshore_wave_height"] is True
+    for key in ("channel_U_mean_m_s", "transect_u_third_mean_m_s", "bar_cell_mean_vorticity_per_s",
+                "setup_behind_bar_minus_channel_m"):
+        assert first[key] == pytest.approx(-second[key], rel=1e-9, abs=1e-12), key
+    assert first["channel_U_mean_m_s"] < 0 and first["setup_shoreward_of_break_mean_m"] > 0
 
 
 def test_linear_fit_r_squared():

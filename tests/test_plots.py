@@ -266,7 +266,29 @@ def test_cli_plot_3d(run3d, tmp_path, capsys):
     printed = capsys.readouterr().out.split()
     assert [Path(p).name for p in printed] == [f"{n}.png" for n in
                                                 ("snapshot", "mean_velocity", "setup", "vorticity",
-                                                 "transect", "profiles")]
+                                                 "transect", "profiles", "evolution")]
+
+
+def test_evolution_draws_each_window_over_its_span(run3d, tmp_path):
+    """One bar per window and series, spanning the window's start to end at the value that
+    surfsph.findings gives for it; the check count never exceeds the number of checks."""
+    from surfsph.findings import findings_by_window
+    from surfsph.plots import plot_evolution
+
+    cfg, means, _ = run3d
+    fig = plot_evolution(means, tmp_path / "e.png", cfg)
+    assert_png(tmp_path / "e.png")
+    rows = findings_by_window(means, cfg)
+    spans = {(r["start_s"], r["end_s"]) for r in rows}
+    assert spans == {(s, e) for _, s, e in WINDOWS}
+    counts = fig.axes[3]
+    bars = [ln for ln in counts.get_lines() if len(ln.get_xdata()) == 2]
+    assert sorted((tuple(ln.get_xdata()), ln.get_ydata()[0]) for ln in bars) == \
+        sorted(((r["start_s"], r["end_s"]), r["n_passed"]) for r in rows)
+    assert all(0 <= r["n_passed"] <= r["n_applicable"] <= 7 for r in rows)
+    channel = [ln for ln in fig.axes[0].get_lines() if ln.get_label() == "channel mean U (depth-averaged)"]
+    assert channel and channel[0].get_ydata()[0] in {r["channel_U_mean_m_s"] for r in rows}
+    assert "test3" in titles(fig) and "dx = 0.04 m" in titles(fig)
 
 
 def test_missing_means_is_user_error(tmp_path):

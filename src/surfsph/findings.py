@@ -256,26 +256,88 @@ def check_setup_shoreward_of_break(means, w, reg: _Regions) -> dict:
     return _check("setup_positive_shoreward_of_break", passed, {"lines": lines}, crit)
 
 
+def _checks_at(means, w: int, case_cfg: dict, reg: _Regions, three_d: bool, swl: float) -> list[dict]:
+    return [
+        check_rip_offshore(means, w, reg, three_d),
+        check_rip_toward_wall(means, w, three_d),
+        check_cells(means, w, reg, three_d),
+        check_setup_behind_bar(means, w, reg, three_d),
+        check_rip_near_bed(means, w, reg, three_d),
+        check_offshore_wave_height(means, w, reg, float(case_cfg["waves"]["height_m"]), swl),
+        check_setup_shoreward_of_break(means, w, reg),
+    ]
+
+
+#: The headline number of each check, per window (``findings_by_window``): check -> (key, measured key).
+HEADLINES = {
+    "rip_offshore_in_channel": (("transect_u_third_mean_m_s", "transect_u_third_mean_m_s"),
+                                ("channel_U_mean_m_s", "channel_U_mean_m_s")),
+    "rip_strengthens_toward_side_wall": (("transect_offshore_slope_per_s", "slope_per_s"),),
+    "circulation_cells_rotate_opposite": (("bar_cell_mean_vorticity_per_s", "bar_cell_mean_vorticity_per_s"),
+                                          ("near_shore_mean_vorticity_per_s", "near_shore_mean_vorticity_per_s")),
+    "setup_higher_behind_bar": (("setup_behind_bar_minus_channel_m", "setup_difference_m"),),
+    "offshore_wave_height": (("offshore_wave_height_relative_error", "relative_error"),),
+}
+
+
+def _headline(checks: list[dict]) -> dict:
+    out = {}
+    for c in checks:
+        for key, measured_key in HEADLINES.get(c["name"], ()):
+            v = c["measured"].get(measured_key)
+            out[key] = float(v) if isinstance(v, (int, float)) else None
+        if c["name"] == "setup_positive_shoreward_of_break":
+            vals = [ln["mean_setup_shoreward_m"] for ln in c["measured"].get("lines", {}).values()
+                    if "mean_setup_shoreward_m" in ln]
+            out["setup_shoreward_of_break_mean_m"] = float(np.mean(vals)) if vals else None
+    return out
+
+
+def _open_findings(means_path, case_cfg: dict):
+    means = open_means(means_path)
+    three_d = int(means.attrs.get("dimensions", case_cfg.get("dimensions", 3))) == 3 and "V" in means
+    swl = float(means.attrs.get("still_water_level_m", math.nan))
+    return means, _Regions(means, case_cfg), three_d, swl
+
+
 def compute_findings(means_path, case_cfg: dict, dx: float | None = None) -> dict:
-    """Evaluate every check on ``means_path`` at the primary window; returns the findings dict."""
+    """Evaluate every check on ``means_path`` at the primary window; returns the findings dict,
+    with ``by_window``: every window's pass/fail and headline numbers (``findings_by_window``)."""
     window = case_cfg["averaging"]["primary_window"]
-    with open_means(means_path) as means:
+    means, reg, three_d, swl = _open_findings(means_path, case_cfg)
+    with means:
         w = window_index(means, window, means_path)
-        three_d = int(means.attrs.get("dimensions", case_cfg.get("dimensions", 3))) == 3 and "V" in means
-        reg = _Regions(means, case_cfg)
-        swl = float(means.attrs.get("still_water_level_m", math.nan))
         if dx is None and "particle_spacing_m" in means.attrs:
             dx = float(means.attrs["particle_spacing_m"])
-        checks = [
-            check_rip_offshore(means, w, reg, three_d),
-            check_rip_toward_wall(means, w, three_d),
-            check_cells(means, w, reg, three_d),
-            check_setup_behind_bar(means, w, reg, three_d),
-            check_rip_near_bed(means, w, reg, three_d),
-            check_offshore_wave_height(means, w, reg, float(case_cfg["waves"]["height_m"]), swl),
-            check_setup_shoreward_of_break(means, w, reg),
-        ]
-    return _clean({"case": case_cfg["name"], "dx": dx, "window": window, "checks": checks})
+        checks = _checks_at(means, w, case_cfg, reg, three_d, swl)
+        by_window = _by_window(means, case_cfg, reg, three_d, swl)
+    return _clean({"case": case_cfg["name"], "dx": dx, "window": window, "checks": checks,
+                   "by_window": by_window})
+
+
+def _by_window(means, case_cfg, reg, three_d, swl) -> list[dict]:
+    rows = []
+    names = [str(n) for n in np.asarray(means["window_name"].values).tolist()]
+    for w, name in enumerate(names):
+        checks = _checks_at(means, w, case_cfg, reg, three_d, swl)
+        rows.append({"window": name, "start_s": float(means["window_start_s"].values[w]),
+                     "end_s": float(means["window_end_s"].values[w]),
+                     "passed": {c["name"]: c["passed"] for c in checks},
+                     "n_passed": sum(c["passed"] is True for c in checks),
+                     "n_applicable": sum(c["passed"] is not None for c in checks),
+                     **_headline(checks)})
+    return rows
+
+
+def findings_by_window(means_path, case_cfg: dict) -> list[dict]:
+    """Every check at every window of ``means_path``, in the file's window order: per window its
+    name, start_s, end_s, ``passed`` {check: bool | None}, ``n_passed``, ``n_applicable`` and the
+    checks' headline numbers (:data:`HEADLINES`, plus the mean set-up shoreward of the break over
+    the gauge lines) — how the seed's findings develop over a run (the seed §V.A: "rip current
+    intensity is also changing with time")."""
+    means, reg, three_d, swl = _open_findings(means_path, case_cfg)
+    with means:
+        return _clean(_by_window(means, case_cfg, reg, three_d, swl))
 
 
 def write_findings(means_path, case_cfg: dict, out_path, dx: float | None = None) -> dict:

@@ -44,7 +44,7 @@ from .config import format_dx
 from .errors import DataError
 
 #: Figure names (without .png) written for a 3D and a 2D case, in plotting order.
-FIGURES_3D = ("snapshot", "mean_velocity", "setup", "vorticity", "transect", "profiles")
+FIGURES_3D = ("snapshot", "mean_velocity", "setup", "vorticity", "transect", "profiles", "evolution")
 FIGURES_2D = ("snapshot", "cross_shore")
 
 #: Lab-data kinds (labdata.py) used by each figure.
@@ -532,6 +532,67 @@ def plot_transect(means_path: str | Path, out_png: str | Path, case_cfg: dict,
     return fig
 
 
+# --------------------------------------------------------------------------- development in time
+def plot_evolution(means_path: str | Path, out_png: str | Path, case_cfg: dict,
+                   dx_m: float | None = None) -> Figure:
+    """How the seed's findings develop over the run (seed §V.A: the circulations' "strength and
+    centre of rotation are changing with time. Rip current intensity is also changing with time"):
+    the headline numbers of surfsph.findings at every averaging window of means.nc, each drawn as a
+    bar over its time span — the rip (channel-mean depth-averaged U and the transect's mean u at one
+    third of the depth, negative offshore), the cells' mean vorticity Ω = ∂V/∂x − ∂U/∂y (bar cell
+    expected > 0, near-shore cell < 0), the set-up contrasts, and the number of checks passed."""
+    from .findings import findings_by_window
+
+    ds = _open(means_path)
+    _need(ds, ("window_name", "window_start_s", "window_end_s"), means_path, "evolution")
+    dx = _dx_of(ds, dx_m)
+    rows = sorted(findings_by_window(means_path, case_cfg), key=lambda r: (r["end_s"], r["start_s"]))
+    fig = _new_figure(8.0, 9.0)
+    axes = fig.subplots(4, 1, sharex=True)
+    panels = [
+        (axes[0], "mean current [m/s] (− offshore)",
+         [("channel_U_mean_m_s", "channel mean U (depth-averaged)", "C0"),
+          ("transect_u_third_mean_m_s", "transect mean u at 1/3 depth", "C3")], 1.0),
+        (axes[1], "mean vorticity Ω [1/s]",
+         [("bar_cell_mean_vorticity_per_s", "bar section (seed: > 0)", "C2"),
+          ("near_shore_mean_vorticity_per_s", "near shore (seed: < 0)", "C4")], 1.0),
+        (axes[2], "mean level contrast [mm]",
+         [("setup_behind_bar_minus_channel_m", "set-up behind bar − behind channel", "C1"),
+          ("setup_shoreward_of_break_mean_m", "set-up shoreward of the break", "C5")], 1e3),
+    ]
+    for ax, ylabel, series, scale in panels:
+        for key, label, color in series:
+            first = True
+            for r in rows:
+                v = r.get(key)
+                if v is None:
+                    continue
+                ax.plot([r["start_s"], r["end_s"]], [scale * v, scale * v], color=color, lw=2.0,
+                        label=label if first else None)
+                ax.plot([r["end_s"]], [scale * v], "o", color=color, ms=3)
+                first = False
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        ax.set_ylabel(ylabel, fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best")
+        else:
+            ax.text(0.5, 0.5, "not available in this means file", transform=ax.transAxes,
+                    ha="center", va="center", fontsize=8, color="0.4")
+    ax = axes[3]
+    for r in rows:
+        ax.plot([r["start_s"], r["end_s"]], [r["n_passed"]] * 2, color="k", lw=2.0)
+        ax.plot([r["end_s"]], [r["n_passed"]], "ko", ms=3)
+        ax.text(r["start_s"], r["n_passed"] + 0.15, r["window"], fontsize=6, rotation=45, va="bottom")
+    n_checks = max((len(r["passed"]) for r in rows), default=7)
+    ax.set_ylim(-0.3, n_checks + 1.5)
+    ax.set_ylabel(f"checks passed [of {n_checks}]", fontsize=8)
+    ax.set_xlabel("time [s] (each bar spans its averaging window)")
+    axes[0].set_title(run_title("Development of the seed's findings (surfsph findings, by window)",
+                                case_cfg["name"], dx, f"{len(rows)} windows"), fontsize=9)
+    save_figure(fig, out_png)
+    return fig
+
+
 # --------------------------------------------------------------------------- Fig. 10
 def plot_profiles(means_path: str | Path, out_png: str | Path, case_cfg: dict,
                   window: str | None = None, lab_dir: str | Path | None = None,
@@ -703,6 +764,8 @@ def plot_all(case_cfg: dict, dx_m: float, means_path: str | Path, probes_dir: st
             plot_transect(means_path, path, case_cfg, None, lab_dir, dx_m)
         elif name == "profiles":
             plot_profiles(means_path, path, case_cfg, None, lab_dir, dx_m)
+        elif name == "evolution":
+            plot_evolution(means_path, path, case_cfg, dx_m)
         elif name == "cross_shore":
             plot_cross_shore(means_path, path, case_cfg, None, probes / "gauges.nc", dx_m)
         written.append(path)

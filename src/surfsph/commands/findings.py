@@ -32,4 +32,9 @@ def run(args) -> int:
     for check in result["checks"]:
         state = {True: "pass", False: "FAIL", None: "n/a"}[check["passed"]]
         print(f"{state:4s}  {check['name']}")
+    if len(result["by_window"]) > 1:
+        print("by window (passed / applicable):")
+        for row in result["by_window"]:
+            print(f"  {row['window']:>12s}  {row['start_s']:7.2f}-{row['end_s']:7.2f} s  "
+                  f"{row['n_passed']} / {row['n_applicable']}")
     return 0
