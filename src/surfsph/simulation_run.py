@@ -84,6 +84,7 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
     run_dir.mkdir(parents=True, exist_ok=True)
     invocations_path = run_dir / INVOCATIONS_FILE
     earlier_invocations = read_invocations(invocations_path)  # a bad file stops the run before it starts
+    revision = git_revision()  # of the code that runs, read before the run (the tree may change during it)
     run_cfg = case_cfg["run"]
     period = case_cfg["waves"]["period_s"]
     sample_interval = period / run_cfg["probe_samples_per_period"]
@@ -142,7 +143,7 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
                             "simulated_s": sim.time_s - t_sim0,
                             "wall_s_per_simulated_s": wall / max(sim.time_s - t_sim0, 1e-12),
                             "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1)},
-        "counts": counts, "surfsph_version": __version__, "git_revision": git_revision(),
+        "counts": counts, "surfsph_version": __version__, "git_revision": revision,
     }
     record = {"started_utc": started_utc.isoformat(timespec="seconds"),
               "ended_utc": ended_utc.isoformat(timespec="seconds"),
