@@ -6,7 +6,8 @@ Cases
   test3_dx<dx>     the Drønen test-3 scene of config/config.yaml at particle spacing dx ("--scenes");
   <case>_dx0.04[_h<r>]  the same scene with the physics of a named case of config/config.yaml (its
                    overrides applied, e.g. test3_mirror; "--scene-cases"), at 0.04 m, optionally with
-                   its kernel width set to h = r dx ("--smoothing-length-ratios").
+                   its kernel width set to h = r dx ("--smoothing-length-ratios"); cases defined in
+                   an overlay need it named ("--case-config config/options_3d.yaml").
 Physics variants
   av   artificial viscosity α = 0.01, no SPS (comparable to DualSPHysics' defaults);
   sps  the seed's set-up (laminar + SPS, no AV), SPS as a pre-pass ("prepass") or fused into the
@@ -115,7 +116,7 @@ def build_scene(dx: float, physics: dict, probe_dir: str, case_name: str = "test
     from surfsph.probes import ProbeSampler, build_layout
     from surfsph.scene import build_scene as scene_builder
 
-    cfg = load_config([ROOT / "config" / "config.yaml"])
+    cfg = load_config(_config_files())
     case = case_config(cfg, case_name)
     case["physics"] = physics
     sample_interval = case["waves"]["period_s"] / case["run"]["probe_samples_per_period"]
@@ -136,11 +137,21 @@ def _timed(fn, reps):
     return (time.perf_counter() - t0) / reps
 
 
+#: overlays (``--case-config``) on config/config.yaml for the --scene-cases jobs, passed to the workers
+OVERLAYS_ENV = "SURFSPH_BENCH_CASE_CONFIGS"
+
+
+def _config_files() -> list:
+    """config/config.yaml and the --case-config overlays (in order, as ``surfsph --config`` takes them)."""
+    extra = [p for p in os.environ.get(OVERLAYS_ENV, "").split(os.pathsep) if p]
+    return [ROOT / "config" / "config.yaml", *extra]
+
+
 def _case_physics(case_name: str) -> dict:
-    """The physics section of a named case of config/config.yaml, its overrides applied."""
+    """The physics section of a named case of the configuration, its overrides applied."""
     from surfsph.config import case_config, load_config
 
-    return copy.deepcopy(case_config(load_config([ROOT / "config" / "config.yaml"]), case_name)["physics"])
+    return copy.deepcopy(case_config(load_config(_config_files()), case_name)["physics"])
 
 
 def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int,
@@ -290,6 +301,9 @@ def main():
     ap.add_argument("--scene-cases", nargs="*", default=[],
                     help="named cases of config/config.yaml whose own physics the 0.04 m test-3 scene takes "
                          "(e.g. test3_mirror; default none)")
+    ap.add_argument("--case-config", nargs="*", default=[], metavar="YAML",
+                    help="overlays on config/config.yaml that define or change the --scene-cases (e.g. "
+                         "config/options_3d.yaml for test3_mirror_sps5), merged as surfsph --config merges them")
     ap.add_argument("--smoothing-length-ratios", nargs="*", type=float, default=[],
                     help="h/dx for the --scene-cases jobs, one job per value (default: the case's own)")
     ap.add_argument("--worker", nargs=9, help=argparse.SUPPRESS)
@@ -302,14 +316,15 @@ def main():
         return
     from surfsph.config import ConfigError, case_config, load_config, validate_config
 
-    cfg = load_config([ROOT / "config" / "config.yaml"])
-    try:  # the names and ratios checked as the config checks them (one line, what is allowed)
+    os.environ[OVERLAYS_ENV] = os.pathsep.join(str(Path(p).resolve()) for p in args.case_config)
+    try:  # the files, names and ratios checked as the config checks them (one line, what is allowed)
+        cfg = load_config(_config_files())
         for name in args.scene_cases:
             case_config(cfg, name)
         for ratio in args.smoothing_length_ratios:
             validate_config(dict(cfg, physics=dict(cfg["physics"], smoothing_length_ratio=ratio)))
     except ConfigError as exc:
-        ap.error(f"--scene-cases / --smoothing-length-ratios: {exc}")
+        ap.error(f"--case-config / --scene-cases / --smoothing-length-ratios: {exc}")
     variants = [("av", "particles", "prepass"), ("av", "analytic", "prepass"),
                 ("sps", "particles", "prepass"), ("sps", "analytic", "lagged")]
     large = {tuple(v.split(":")) for v in args.large_variants}
@@ -337,8 +352,10 @@ def main():
         for line in proc.stdout.strip().splitlines():
             if line.startswith("{"):
                 print(line, flush=True)
+    from surfsph.provenance import machine_description
+
     print(json.dumps({"summary": True, "cpu_count": os.cpu_count(), "load_average_1_5_15": os.getloadavg(),
-                      "failed_jobs": failed}), flush=True)
+                      "machine": machine_description(), "failed_jobs": failed}), flush=True)
     sys.exit(1 if failed else 0)
 
 

@@ -31,6 +31,20 @@ def test_bench_table_refuses_no_arguments():
     assert out.returncode == 2 and "bench_table.py" in out.stderr
 
 
+def test_bench_solver_refuses_an_unknown_case_or_overlay_in_one_line(tmp_path):
+    """--scene-cases names a case of config/config.yaml or of a --case-config overlay; an unknown
+    name or a missing overlay is a usage error (exit 2) naming it, before any job runs."""
+    bench = [sys.executable, str(ROOT / "benchmarks" / "bench_solver.py"), "--sizes", "--scenes"]
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    unknown = subprocess.run([*bench, "--scene-cases", "test3_mirror_sps5"], capture_output=True, text=True,
+                             env=env, cwd=tmp_path)
+    assert unknown.returncode == 2 and "unknown case 'test3_mirror_sps5'" in unknown.stderr
+    assert not unknown.stdout
+    missing = subprocess.run([*bench, "--scene-cases", "test3_mirror_sps5", "--case-config", "nosuch.yaml"],
+                             capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert missing.returncode == 2 and "nosuch.yaml does not exist" in missing.stderr and not missing.stdout
+
+
 def test_wave_damping_records_an_unstable_variant_and_runs_the_rest():
     """A variant that goes unstable (C = 4: the first steps overshoot) is a line with the solver's
     message under "unstable"; the next variant still runs; the exit status says one failed."""

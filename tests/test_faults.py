@@ -176,6 +176,38 @@ def test_an_uninterrupted_run_records_one_invocation(reference):
     assert 0 < rec["wall_s"] < wall  # the process's wall time includes start-up and the scene build
 
 
+def test_an_invocation_records_where_its_time_went(reference):
+    """The invocation record's time by phase (RUN_PHASES + "other") covers the run's wall time,
+    and its call counts are the run's own: one integration and one check per step, two force
+    evaluations per predictor-corrector step (plus one per early rebuild), every rebuild, probe
+    sample, diagnostics row and checkpoint of the run."""
+    import csv
+
+    from surfsph.sph.solver import RUN_PHASES
+
+    _, run_dir, _, _ = reference
+    (rec,) = _invocations(run_dir)
+    done = json.loads((run_dir / "complete.json").read_text())
+    seconds, calls = rec["seconds_by_phase"], rec["calls_by_phase"]
+    assert set(seconds) == {*RUN_PHASES, "other"} and set(calls) == set(RUN_PHASES)
+    assert all(v >= 0.0 for v in seconds.values())
+    split = done["this_invocation"]["time_by_phase"]
+    assert split["seconds"] == seconds and sum(seconds.values()) == pytest.approx(split["wall_s"], rel=1e-9)
+    assert split["wall_s"] <= rec["wall_s"]
+    steps = rec["step_end"] - rec["step_start"]
+    rows = list(csv.DictReader(open(run_dir / "diagnostics.csv")))
+    assert calls["integration"] == calls["checks"] == calls["time_step"] == steps
+    rebuilds = int(rows[-1]["n_rebuilds"]) - int(rows[0]["n_rebuilds"]) + 1  # + the one before the final checkpoint
+    assert calls["neighbour_build"] == rebuilds
+    assert 2 * steps <= calls["forces"] <= 2 * steps + rebuilds
+    assert calls["probes"] == done["samples"] and calls["diagnostics"] == len(rows)
+    assert calls["shepard"] == steps // 20 and calls["checkpoints"] >= 1 and calls["sps_prepass"] == calls["forces"]
+    assert seconds["forces"] > seconds["integration"] > 0.0
+    # the machine it ran on (cost figures compare only on the same CPU)
+    assert set(rec["machine"]) == {"cpu_model", "cpu_mhz", "logical_cpus", "simd"}
+    assert rec["machine"]["logical_cpus"] == os.cpu_count()
+
+
 def test_a_fresh_start_drops_an_earlier_runs_cost_record(reference, tmp_path):
     """A run directory whose checkpoint was deleted starts again from t = −settling: the old
     invocation records belong to another run and are dropped, not added to."""

@@ -26,6 +26,34 @@ def git_revision() -> str:
         return "unknown"
 
 
+@functools.lru_cache(maxsize=1)
+def machine_description() -> dict:
+    """What ran a run or benchmark: CPU model, its nominal clock [MHz], logical CPUs, widest SIMD.
+
+    From /proc/cpuinfo (Linux); fields it lacks are None.  Recorded because the speed of this
+    project's virtual machines differs by up to 2x between days (README "Cost"): a cost figure is
+    comparable only with figures from the same CPU."""
+    import os
+
+    info = {"cpu_model": None, "cpu_mhz": None, "logical_cpus": os.cpu_count(), "simd": None}
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return info
+    fields = {}
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        fields.setdefault(key.strip(), value.strip())
+    info["cpu_model"] = fields.get("model name")
+    try:
+        info["cpu_mhz"] = float(fields["cpu MHz"])
+    except (KeyError, ValueError):
+        pass
+    flags = set(fields.get("flags", "").split())
+    info["simd"] = next((f for f in ("avx512f", "avx2", "avx", "sse4_2") if f in flags), None)
+    return info
+
+
 def history_line(command: list[str] | None = None) -> str:
     """A CF ``history`` line: UTC timestamp and the command that made the file."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

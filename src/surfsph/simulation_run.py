@@ -18,7 +18,7 @@ from .atomic import write_text_atomic
 from .config import config_hash
 from .errors import DataError
 from .probes import ProbeLayout, ProbeSampler, build_layout
-from .provenance import git_revision
+from .provenance import git_revision, machine_description
 from .scene import build_scene
 from .sph import runner
 
@@ -142,7 +142,8 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
         "this_invocation": {"wall_s": wall, "build_s": build_s, "steps": steps,
                             "simulated_s": sim.time_s - t_sim0,
                             "wall_s_per_simulated_s": wall / max(sim.time_s - t_sim0, 1e-12),
-                            "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1)},
+                            "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1),
+                            "time_by_phase": sim.run_time_by_phase},
         "counts": counts, "surfsph_version": __version__, "git_revision": revision,
     }
     record = {"started_utc": started_utc.isoformat(timespec="seconds"),
@@ -150,7 +151,9 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
               "step_start": step0, "step_end": sim.step, "time_start_s": t_sim0, "time_end_s": sim.time_s,
               "wall_s": wall, "build_s": build_s, "numba_threads": counts["numba_threads"],
               "stopped_by": summary["stopped_by"], "complete": summary["complete"],
-              "git_revision": summary["git_revision"]}
+              "git_revision": summary["git_revision"], "machine": machine_description(),
+              "seconds_by_phase": (sim.run_time_by_phase or {}).get("seconds"),
+              "calls_by_phase": (sim.run_time_by_phase or {}).get("calls")}
     summary["all_invocations"] = record_invocation(invocations_path, earlier_invocations, record)
     if complete:
         write_text_atomic(run_dir / "complete.json", json.dumps(summary, indent=2, default=str))

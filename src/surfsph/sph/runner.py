@@ -79,9 +79,34 @@ def resume_if_possible(sim: Simulation, checkpoint_path: str | Path | None, conf
 
 
 def write_checkpoint(sim: Simulation, checkpoint_path, config_hash: str) -> None:
+    """Flush the samplers, then save the state (both timed as the run's "checkpoints" phase)."""
+    started = _time.perf_counter()
     for sampler in sim.samplers:
         sampler.flush()
     save_checkpoint(checkpoint_path, sim.state(), config_hash)
+    sim.spent("checkpoints", started)
+
+
+def _write_diagnostics(sim: Simulation, diagnostics: DiagnosticsLog) -> None:
+    started = _time.perf_counter()
+    diagnostics.write(sim.diagnostics())
+    sim.spent("diagnostics", started)
+
+
+def time_by_phase(sim: Simulation, wall_s: float) -> dict:
+    """Where a run's ``wall_s`` went: ``{"wall_s", "seconds", "share", "calls"}`` over RUN_PHASES
+    plus "other" (the wall time outside them), from the simulation's timers since the run began."""
+    seconds = {k: float(v) for k, v in sim.wall_by_phase_s.items()}
+    seconds["other"] = max(wall_s - sum(seconds.values()), 0.0)
+    return {"wall_s": wall_s, "seconds": seconds,
+            "share": {k: v / wall_s if wall_s > 0 else 0.0 for k, v in seconds.items()},
+            "calls": dict(sim.calls_by_phase)}
+
+
+def _log_time_by_phase(split: dict) -> None:
+    parts = [f"{k.replace('_', ' ')} {100.0 * v:.1f} %" for k, v in
+             sorted(split["share"].items(), key=lambda kv: -kv[1]) if v >= 0.0005]
+    log.info("where the %.0f s went: %s", split["wall_s"], ", ".join(parts))
 
 
 def run(sim: Simulation, t_end_s: float, *, checkpoint_path=None, config_hash: str = "",
@@ -121,13 +146,16 @@ def run(sim: Simulation, t_end_s: float, *, checkpoint_path=None, config_hash: s
 def _run(sim, t_end_s, checkpoint_path, config_hash, checkpoint_interval_wall_s, diagnostics,
          diagnostics_interval_steps, progress_interval_wall_s, stop_after_wall_s, stop_at_step, received):
     sim.stop_reason = None
+    sim.reset_phase_timers()
+    sim.run_time_by_phase = None
+    run_started = _time.monotonic()
     progress = ProgressReporter(t_end_s, progress_interval_wall_s, start_step=sim.step, start_time_s=sim.time_s)
     eps = 1e-12 * max(1.0, t_end_s)
     if sim.samplers and sim.sample_interval_s and sim.time_s >= sim.next_sample_time() - eps:
         sim.sample_now()
     if diagnostics and sim.step == 0:
         diagnostics.truncate_after(-1)
-        diagnostics.write(sim.diagnostics())
+        _write_diagnostics(sim, diagnostics)
     started = last_checkpoint = _time.monotonic()
     while sim.time_s < t_end_s - eps:
         rebuilt = sim.begin_step()
@@ -141,15 +169,16 @@ def _run(sim, t_end_s, checkpoint_path, config_hash, checkpoint_interval_wall_s,
                 log.info("checkpoint at t = %.4f s, step %d", sim.time_s, sim.step)
             if stop_now:
                 sim.stop_reason = received[0] if received else "requested"
+                _finish_timing(sim, run_started)
                 return False
         sim.advance(t_end_s)
         if sim.sample_interval_s and sim.time_s >= sim.next_sample_time() - eps:
             sim.sample_now()
         if diagnostics and sim.step % diagnostics_interval_steps == 0:
-            diagnostics.write(sim.diagnostics())
+            _write_diagnostics(sim, diagnostics)
         progress(sim)
     if diagnostics:
-        diagnostics.write(sim.diagnostics())
+        _write_diagnostics(sim, diagnostics)
     if checkpoint_path:
         sim.rebuild()
         write_checkpoint(sim, checkpoint_path, config_hash)
@@ -157,4 +186,11 @@ def _run(sim, t_end_s, checkpoint_path, config_hash, checkpoint_interval_wall_s,
         for sampler in sim.samplers:
             sampler.flush()
     progress(sim, force=True)
+    _finish_timing(sim, run_started)
     return True
+
+
+def _finish_timing(sim: Simulation, run_started: float) -> None:
+    """Keep the run's time by phase on ``sim.run_time_by_phase`` (time_by_phase) and log it."""
+    sim.run_time_by_phase = time_by_phase(sim, _time.monotonic() - run_started)
+    _log_time_by_phase(sim.run_time_by_phase)

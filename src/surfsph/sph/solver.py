@@ -212,6 +212,14 @@ def hydrostatic_density(elevation_m, still_water_level_m, settings: SolverSettin
         ** (1.0 / settings.tait_exponent)
 
 
+#: Phases of a run whose wall time :class:`Simulation` accumulates in ``wall_by_phase_s`` (seconds of
+#: this process, not checkpointed), with the number of calls in ``calls_by_phase``.  The first ten are
+#: timed by the simulation itself, the last two by the run loop (runner.py); a run's remaining wall
+#: time (Python between the calls, the moving boundary, the skin guard) is its "other".
+RUN_PHASES = ("neighbour_build", "sps_prepass", "forces", "gradient_correction", "shifting", "time_step",
+              "integration", "checks", "shepard", "probes", "checkpoints", "diagnostics")
+
+
 class Simulation:
     """Advances a WCSPH state.  Arrays are kept sorted by cell (reordered at each rebuild)."""
 
@@ -222,6 +230,7 @@ class Simulation:
                  walls: Walls | None = None, sample_interval_s: float | None = None,
                  settling_duration_s: float = 0.0, settling_damping_time_s: float = 0.05):
         self.settings = s = settings
+        self.reset_phase_timers()
         _return_large_frees_to_the_os()
         d = s.dim
         # own copies: the arrays are reordered in place at every rebuild
@@ -365,6 +374,18 @@ class Simulation:
     def n_fluid(self) -> int:
         return self.pos.shape[0]
 
+    def reset_phase_timers(self) -> None:
+        """Zero ``wall_by_phase_s`` and ``calls_by_phase`` (RUN_PHASES); a run calls this at its start."""
+        self.wall_by_phase_s = dict.fromkeys(RUN_PHASES, 0.0)
+        self.calls_by_phase = dict.fromkeys(RUN_PHASES, 0)
+
+    def spent(self, phase: str, started: float) -> float:
+        """Add the wall time since ``started`` (time.perf_counter) to ``phase``; returns the time now."""
+        now = _time.perf_counter()
+        self.wall_by_phase_s[phase] += now - started
+        self.calls_by_phase[phase] += 1
+        return now
+
     def _update_moving(self, t: float) -> None:
         disp = np.asarray(self.moving_displacement_fn(t), dtype=np.float64)
         self._moving_disp = disp
@@ -374,6 +395,7 @@ class Simulation:
 
     def rebuild(self) -> None:
         """Sort fluid by cell, reorder every per-particle array, rebuild the Verlet lists (§8)."""
+        started = _time.perf_counter()
         s, g = self.settings, self.grid
         order, self.cell_start = sort_points(self.pos, g)
         if not np.array_equal(order, np.arange(order.size)):
@@ -419,6 +441,7 @@ class Simulation:
         self.steps_since_rebuild = 0
         self.n_rebuilds += 1
         self._motion_cache = None
+        self.spent("neighbour_build", started)
 
     def _needs_rebuild(self, dt_next: float) -> bool:
         s = self.settings
@@ -455,6 +478,7 @@ class Simulation:
     def _sps_prepass(self, pos, vel, rho, *, with_moments: bool = False) -> None:
         """τ of (pos, vel, rho); ``with_moments``: the same pair loop sums the gradient correction's
         M_a and γ_a (self._moment, self._support)."""
+        started = _time.perf_counter()
         s = self.settings
         h = s.smoothing_length_m
         norm = kernels.wendland_normalisation(h, s.dim)
@@ -465,6 +489,7 @@ class Simulation:
         forces.sps_stress(pos, vel, rho, self.mass, self.ff_start, self.ff_index, self.ff_blocks,
                           s.pair_symmetry, h, norm, s.smagorinsky_constant,
                           s.isotropic_constant, s.particle_spacing_m, self.tau, self.nu_t, **extra)
+        self.spent("sps_prepass", started)
 
     def evaluate(self, pos, vel, rho) -> None:
         """Pressure, SPS stress and interactions for the state (pos, vel, rho) → self.acc, self.drho.
@@ -487,6 +512,7 @@ class Simulation:
         ``include_boundaries=False`` leaves out every wall force (boundary particles, analytic
         walls and their images): the benchmark's fluid–fluid share; ``include_images=False`` the
         images only (the benchmark's image share)."""
+        started = _time.perf_counter()
         s = self.settings
         h = s.smoothing_length_m
         forces.pack_state(pos, vel, rho, self.mass, self.tau, s.reference_density_kg_m3,
@@ -517,8 +543,10 @@ class Simulation:
                             s.boundary_depth_floor_m, self.acc, self.drho, self.max_mu, self.tau, self.nu_t,
                             self._cell_column, self.grid.origin_m, self.grid.cell_size_m,
                             s.boundary_force_depth == "wall", self.wall_potential_table, images)
+        started = self.spent("forces", started)
         if s.gradient_correction == "kgc":
             self._add_gradient_correction(pos, vel, rho, moments_ready)
+            self.spent("gradient_correction", started)
 
     def _sums_sps_stress(self) -> bool:
         """Whether this force pass sums the lagged SPS stress for the next ones.
@@ -580,6 +608,7 @@ class Simulation:
 
     def _compute_shift(self, dt: float) -> None:
         """Particle shifts δr of this step (shifting.py) from the state at its start → self._shift."""
+        started = _time.perf_counter()
         s = self.settings
         h = s.smoothing_length_m
         w = self.walls
@@ -590,6 +619,7 @@ class Simulation:
             w.bed_origin_x, w.bed_origin_y, w.bed_spacing, self._complement_table, self._complement_step,
             self._shift, self._shift_divergence, s.shifting_mode == "fickian_corrected", self._shift_dv,
             self._shift_drho)
+        self.spent("shifting", started)
 
     def _cfl_dt(self, acceleration_max=None) -> float:
         s = self.settings
@@ -598,6 +628,7 @@ class Simulation:
                                 s.tait_exponent, s.laminar_viscosity_m2_s, s.cfl_factor, acceleration_max)
 
     def shepard(self) -> None:
+        started = _time.perf_counter()
         s = self.settings
         h = s.smoothing_length_m
         out = np.empty_like(self.rho)
@@ -605,6 +636,7 @@ class Simulation:
                               s.pair_symmetry, h,
                               kernels.wendland_normalisation(h, s.dim), out)
         self.rho = out
+        self.spent("shepard", started)
 
     # ------------------------------------------------------------------ stepping
     def add_sampler(self, sampler) -> None:
@@ -615,6 +647,7 @@ class Simulation:
         return self.next_sample_index * self.sample_interval_s if self.sample_interval_s else math.inf
 
     def sample_now(self) -> None:
+        started = _time.perf_counter()
         s = self.settings
         pressure = np.empty_like(self.rho)  # only for the samplers: not kept between samples
         forces.equation_of_state(self.rho, s.reference_density_kg_m3, s.tait_stiffness_pa, s.tait_exponent,
@@ -623,6 +656,7 @@ class Simulation:
             sampler.sample(self.next_sample_index, self.time_s, self.pos, self.vel, self.rho, pressure,
                            self.mass, self.cell_start)
         self.next_sample_index += 1
+        self.spent("probes", started)
 
     def begin_step(self) -> bool:
         """Rebuild the neighbour lists if due (every N steps, or early by the skin guard).
@@ -644,8 +678,10 @@ class Simulation:
         """
         s = self.settings
         self.evaluate(self.pos, self.vel, self.rho)
+        started = _time.perf_counter()
         self._acc_max = forces.max_row_norm(self.acc)
         dt = self._cfl_dt(self._acc_max)
+        self.spent("time_step", started)
         if self.dt_initial is None:
             self.dt_initial = dt
         if dt < s.dt_floor_ratio * self.dt_initial:
@@ -664,17 +700,22 @@ class Simulation:
             self.evaluate(self.pos, self.vel, self.rho)
             if shifting_on:
                 self._compute_shift(dt)
+        started = _time.perf_counter()
         if s.integrator == "verlet":
             first = self.step % s.verlet_correction_interval_steps == 0
             integrate.verlet_step(self.pos, self.vel, self.rho, self.vel_prev, self.rho_prev, self.acc,
                                   self.drho, dt, first)
+            self.spent("integration", started)
             self._update_moving(self.time_s + dt)
         else:
             integrate.predictor(self.pos, self.vel, self.rho, self.acc, self.drho, 0.5 * dt,
                                 self._pos_half, self._vel_half, self._rho_half)
+            predicted = _time.perf_counter() - started
             self._update_moving(self.time_s + 0.5 * dt)
             self.evaluate(self._pos_half, self._vel_half, self._rho_half)
+            started = _time.perf_counter() - predicted  # predictor + corrector: one "integration" call
             integrate.corrector(self.pos, self.vel, self.rho, self.acc, self.drho, dt)
+            self.spent("integration", started)
             self._update_moving(self.time_s + dt)
         if shifting_on:
             self.pos += self._shift
@@ -694,7 +735,9 @@ class Simulation:
         self.step += 1
         self.steps_since_rebuild += 1
         self._last_dt = dt
+        started = _time.perf_counter()
         self.check()
+        self.spent("checks", started)
         if s.shepard_interval_steps > 0 and self.step % s.shepard_interval_steps == 0:
             self.shepard()
 
