@@ -35,7 +35,10 @@ pair_symmetry, particle_steps_per_s, force_evaluations_per_s (fluid particles ×
 steps), pair_interactions_per_s (ordered fluid–fluid pairs, i.e. each particle's neighbours inside
 2h + skin, + fluid–boundary pairs, × evaluations / s), pair_evaluations_per_s (pairs computed: with
 pair symmetry each fluid pair once for both particles),
-ns_per_particle_step, bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid, over
+ns_per_particle_step, reference_pair_ns (the machine's speed at the job's start:
+surfsph.machine_speed, ns per listed pair of a fixed 13 824-particle block on one thread) and
+ns_per_particle_step_in_reference_pairs (the step's cost in those units, comparable across days),
+bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid, over
 building the case and its whole steps, before the phase timings add the benchmark's own copies),
 neighbours_per_particle, phase_share (of one step), phase_ns_per_particle_step, and
 speedup_2_over_1_threads (same process, same state) on the 2-thread line.
@@ -181,6 +184,10 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         tiny.begin_step()
         tiny.advance(10.0)
     del tiny
+    from surfsph.machine_speed import reference_pair_ns
+
+    # the machine's speed this minute (one thread; machine_speed.py), before the RSS baseline
+    reference = reference_pair_ns()
     rss0 = _rss_mb()
     t_build = time.perf_counter()
     n_nodes = 0
@@ -270,6 +277,8 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
             "phase_share": {k: round(v / per_step, 4) for k, v in phases.items()},
             "phase_ns_per_particle_step": {k: round(v / n * 1e9, 1) for k, v in phases.items()},
             "step_s": per_step, "build_s": round(t_build, 2), "dt_s": sim._last_dt, **probe,
+            "reference_pair_ns": reference["pair_ns"],
+            "ns_per_particle_step_in_reference_pairs": per_step / n * 1e9 / reference["pair_ns"],
         }
         per_thread[threads] = per_step
         lines.append(line)

@@ -206,6 +206,9 @@ def test_an_invocation_records_where_its_time_went(reference):
     # the machine it ran on (cost figures compare only on the same CPU)
     assert set(rec["machine"]) == {"cpu_model", "cpu_mhz", "logical_cpus", "simd"}
     assert rec["machine"]["logical_cpus"] == os.cpu_count()
+    # and how fast it was at the start and at the end (surfsph.machine_speed)
+    ref = rec["reference_pair_ns"]
+    assert ref["start"] > 0.0 and ref["end"] > 0.0 and ref == done["this_invocation"]["reference_pair_ns"]
 
 
 def test_a_fresh_start_drops_an_earlier_runs_cost_record(reference, tmp_path):

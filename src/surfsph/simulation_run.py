@@ -17,6 +17,7 @@ from . import __version__
 from .atomic import write_text_atomic
 from .config import config_hash
 from .errors import DataError
+from .machine_speed import reference_pair_ns
 from .probes import ProbeLayout, ProbeSampler, build_layout
 from .provenance import git_revision, machine_description
 from .scene import build_scene
@@ -123,6 +124,8 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
     if not resumed:
         earlier_invocations = []  # a fresh start: records of an earlier run in this directory do not count
     build_s = time.perf_counter() - t_build
+    # the machine's speed now and at the end (machine_speed.py): wall times compare across days only through it
+    reference_start = reference_pair_ns()
     step0, t_sim0 = sim.step, sim.time_s
     t0 = time.perf_counter()
     started_utc = datetime.now(timezone.utc)
@@ -133,6 +136,9 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
                           stop_after_wall_s=stop_after_wall_s)
     wall = time.perf_counter() - t0
     ended_utc = datetime.now(timezone.utc)
+    reference_end = reference_pair_ns()
+    reference = {"start": reference_start["pair_ns"], "end": reference_end["pair_ns"],
+                 "pairs": reference_start["pairs"], "unit": "ns per listed pair, reference block, 1 thread"}
     steps = sim.step - step0
     n_particles = counts["n_fluid"]
     summary = {
@@ -143,7 +149,8 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
                             "simulated_s": sim.time_s - t_sim0,
                             "wall_s_per_simulated_s": wall / max(sim.time_s - t_sim0, 1e-12),
                             "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1),
-                            "time_by_phase": sim.run_time_by_phase},
+                            "time_by_phase": sim.run_time_by_phase,
+                            "reference_pair_ns": reference},
         "counts": counts, "surfsph_version": __version__, "git_revision": revision,
     }
     record = {"started_utc": started_utc.isoformat(timespec="seconds"),
@@ -152,6 +159,7 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
               "wall_s": wall, "build_s": build_s, "numba_threads": counts["numba_threads"],
               "stopped_by": summary["stopped_by"], "complete": summary["complete"],
               "git_revision": summary["git_revision"], "machine": machine_description(),
+              "reference_pair_ns": reference,
               "seconds_by_phase": (sim.run_time_by_phase or {}).get("seconds"),
               "calls_by_phase": (sim.run_time_by_phase or {}).get("calls")}
     summary["all_invocations"] = record_invocation(invocations_path, earlier_invocations, record)
