@@ -209,6 +209,9 @@ def test_an_invocation_records_where_its_time_went(reference):
     # and how fast it was at the start and at the end (surfsph.machine_speed)
     ref = rec["reference_pair_ns"]
     assert ref["start"] > 0.0 and ref["end"] > 0.0 and ref == done["this_invocation"]["reference_pair_ns"]
+    shares = rec["cpu_shares"]  # the machine's CPU time over the run by kind (steal: the hypervisor's)
+    assert set(shares) == {"busy", "idle", "iowait", "steal"} and sum(shares.values()) == pytest.approx(1.0)
+    assert shares["busy"] > 0.0
 
 
 def test_a_fresh_start_drops_an_earlier_runs_cost_record(reference, tmp_path):

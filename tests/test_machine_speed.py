@@ -39,3 +39,41 @@ def test_reference_timing_reports_positive_figures_and_restores_the_thread_count
     assert out["particles"] == N_SIDE**3 and out["passes"] == 2
     assert math.isfinite(out["pair_ns"]) and out["pair_ns"] > 0.0
     assert out["pair_ns"] == 1e9 * out["pass_s"] / out["pairs"]
+
+
+def test_cpu_shares_split_the_time_between_two_readings_by_kind():
+    from surfsph.provenance import cpu_shares, cpu_times
+
+    before = {"user": 100, "nice": 0, "system": 20, "idle": 500, "iowait": 5, "irq": 0, "softirq": 5, "steal": 10}
+    after = {"user": 400, "nice": 0, "system": 40, "idle": 520, "iowait": 5, "irq": 0, "softirq": 15, "steal": 410}
+    shares = cpu_shares(before, after)
+    # Δ: busy 300 + 20 + 10 = 330, idle 20, iowait 0, steal 400; total 750
+    assert shares == {"busy": 330 / 750, "idle": 20 / 750, "iowait": 0.0, "steal": 400 / 750}
+    assert cpu_shares(None, after) is None and cpu_shares(before, before) is None
+    now = cpu_times()
+    if now is not None:  # Linux: the fields are /proc/stat's, counting up
+        assert set(now) == set(before) and all(v >= 0 for v in now.values())
+
+
+def test_progress_names_the_hypervisors_steal_time_when_it_is_large(monkeypatch, caplog):
+    """A run slowed by its host (steal time) says so in its progress line; a quiet host adds nothing."""
+    import logging
+    from types import SimpleNamespace
+
+    from surfsph.sph import solver
+
+    readings = iter([
+        {"user": 0, "nice": 0, "system": 0, "idle": 0, "iowait": 0, "irq": 0, "softirq": 0, "steal": 0},
+        {"user": 60, "nice": 0, "system": 0, "idle": 0, "iowait": 0, "irq": 0, "softirq": 0, "steal": 40},
+        {"user": 160, "nice": 0, "system": 0, "idle": 0, "iowait": 0, "irq": 0, "softirq": 0, "steal": 41},
+    ])
+    monkeypatch.setattr(solver, "cpu_times", lambda: next(readings))
+    report = solver.ProgressReporter(1.0, 0.0)
+    sim = SimpleNamespace(step=10, time_s=0.1, _last_dt=1e-3)
+    with caplog.at_level(logging.INFO, logger="surfsph.solver"):
+        report(sim, force=True)
+        sim.step, sim.time_s = 20, 0.2
+        report(sim, force=True)
+    first, second = [r.getMessage() for r in caplog.records]
+    assert first.endswith(", CPU steal 40 %")
+    assert "steal" not in second  # 1 of 101 jiffies: below STEAL_REPORT_SHARE

@@ -54,6 +54,39 @@ def machine_description() -> dict:
     return info
 
 
+#: the fields of /proc/stat's aggregate "cpu" line, in order (jiffies since boot)
+_CPU_FIELDS = ("user", "nice", "system", "idle", "iowait", "irq", "softirq", "steal")
+
+
+def cpu_times() -> dict | None:
+    """The machine's CPU time since boot by kind (/proc/stat, jiffies), or None off Linux."""
+    try:
+        with open("/proc/stat") as fh:
+            first = fh.readline().split()
+    except OSError:
+        return None
+    if not first or first[0] != "cpu":
+        return None
+    values = [int(v) for v in first[1:1 + len(_CPU_FIELDS)]]
+    return dict(zip(_CPU_FIELDS, values + [0] * (len(_CPU_FIELDS) - len(values))))
+
+
+def cpu_shares(before: dict | None, after: dict | None) -> dict | None:
+    """Shares of the machine's CPU time between two ``cpu_times()`` readings: busy (user, nice,
+    system, irq, softirq), idle, iowait and steal — the time the hypervisor gave to other guests,
+    which on a shared virtual machine is the cause of a slow day.  None when either is missing or
+    no time passed."""
+    if not before or not after:
+        return None
+    delta = {k: after[k] - before[k] for k in _CPU_FIELDS}
+    total = sum(delta.values())
+    if total <= 0:
+        return None
+    busy = delta["user"] + delta["nice"] + delta["system"] + delta["irq"] + delta["softirq"]
+    return {"busy": busy / total, "idle": delta["idle"] / total, "iowait": delta["iowait"] / total,
+            "steal": delta["steal"] / total}
+
+
 def history_line(command: list[str] | None = None) -> str:
     """A CF ``history`` line: UTC timestamp and the command that made the file."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

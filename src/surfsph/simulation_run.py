@@ -19,7 +19,7 @@ from .config import config_hash
 from .errors import DataError
 from .machine_speed import reference_pair_ns
 from .probes import ProbeLayout, ProbeSampler, build_layout
-from .provenance import git_revision, machine_description
+from .provenance import cpu_shares, cpu_times, git_revision, machine_description
 from .scene import build_scene
 from .sph import runner
 
@@ -126,7 +126,10 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
     build_s = time.perf_counter() - t_build
     # the machine's speed now and at the end (machine_speed.py): wall times compare across days only through it
     reference_start = reference_pair_ns()
+    log.info("machine speed: %.1f ns per reference pair (one thread, surfsph.machine_speed; compare runs by it)",
+             reference_start["pair_ns"])
     step0, t_sim0 = sim.step, sim.time_s
+    cpu_before = cpu_times()
     t0 = time.perf_counter()
     started_utc = datetime.now(timezone.utc)
     complete = runner.run(sim, duration_s, checkpoint_path=checkpoint_path, config_hash=ckpt_hash,
@@ -135,8 +138,10 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
                           progress_interval_wall_s=run_cfg["progress_interval_wall_s"],
                           stop_after_wall_s=stop_after_wall_s)
     wall = time.perf_counter() - t0
+    cpu_split = cpu_shares(cpu_before, cpu_times())  # the machine's CPU time over the run, by kind
     ended_utc = datetime.now(timezone.utc)
     reference_end = reference_pair_ns()
+    log.info("machine speed at the end: %.1f ns per reference pair", reference_end["pair_ns"])
     reference = {"start": reference_start["pair_ns"], "end": reference_end["pair_ns"],
                  "pairs": reference_start["pairs"], "unit": "ns per listed pair, reference block, 1 thread"}
     steps = sim.step - step0
@@ -150,7 +155,7 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
                             "wall_s_per_simulated_s": wall / max(sim.time_s - t_sim0, 1e-12),
                             "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1),
                             "time_by_phase": sim.run_time_by_phase,
-                            "reference_pair_ns": reference},
+                            "reference_pair_ns": reference, "cpu_shares": cpu_split, "cpu_shares": cpu_split},
         "counts": counts, "surfsph_version": __version__, "git_revision": revision,
     }
     record = {"started_utc": started_utc.isoformat(timespec="seconds"),
@@ -159,7 +164,7 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
               "wall_s": wall, "build_s": build_s, "numba_threads": counts["numba_threads"],
               "stopped_by": summary["stopped_by"], "complete": summary["complete"],
               "git_revision": summary["git_revision"], "machine": machine_description(),
-              "reference_pair_ns": reference,
+              "reference_pair_ns": reference, "cpu_shares": cpu_split,
               "seconds_by_phase": (sim.run_time_by_phase or {}).get("seconds"),
               "calls_by_phase": (sim.run_time_by_phase or {}).get("calls")}
     summary["all_invocations"] = record_invocation(invocations_path, earlier_invocations, record)

@@ -19,6 +19,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import SimulationUnstable
+from ..provenance import cpu_shares, cpu_times
 from . import correction, forces, integrate, kernels, mirror, neighbours, shifting
 from .cells import CellGrid, sort_points
 
@@ -841,6 +842,10 @@ class Simulation:
         self.rebuild()
 
 
+#: the progress line names the hypervisor's steal time when it took at least this share of the CPU
+STEAL_REPORT_SHARE = 0.05
+
+
 class ProgressReporter:
     """Reports simulated time, steps per second and an ETA at most every ``interval_s`` of wall time."""
 
@@ -852,6 +857,7 @@ class ProgressReporter:
         self._last = _time.monotonic()
         self._last_step = start_step
         self._last_time = start_time_s
+        self._last_cpu = cpu_times()
 
     def __call__(self, sim: Simulation, force: bool = False) -> None:
         now = _time.monotonic()
@@ -862,10 +868,15 @@ class ProgressReporter:
         sim_rate = (sim.time_s - self._last_time) / max(now - self._last, 1e-9)
         eta = (self.t_end - sim.time_s) / sim_rate if sim_rate > 0 else math.inf
         eta_s = "unknown" if not math.isfinite(eta) else _fmt_duration(eta)
-        log.info("%st = %.3f / %.3f s (%.1f %%), step %d, %.1f steps/s, dt %.2e s, ETA %s",
+        cpu_now = cpu_times()
+        shares = cpu_shares(self._last_cpu, cpu_now)
+        # a shared virtual machine's host taking the CPU: said, because it is why a run slows down
+        steal = (f", CPU steal {100.0 * shares['steal']:.0f} %"
+                 if shares and shares["steal"] >= STEAL_REPORT_SHARE else "")
+        log.info("%st = %.3f / %.3f s (%.1f %%), step %d, %.1f steps/s, dt %.2e s, ETA %s%s",
                  self.label, sim.time_s, self.t_end, 100.0 * sim.time_s / self.t_end if self.t_end else 100.0,
-                 sim.step, rate, sim._last_dt or 0.0, eta_s)
-        self._last, self._last_step, self._last_time = now, sim.step, sim.time_s
+                 sim.step, rate, sim._last_dt or 0.0, eta_s, steal)
+        self._last, self._last_step, self._last_time, self._last_cpu = now, sim.step, sim.time_s, cpu_now
 
 
 def _fmt_duration(seconds: float) -> str:
