@@ -23,8 +23,9 @@ import numpy as np
 #: the reference block: N_SIDE^3 particles at spacing DX_M, h = 1.3 dx, hydrostatic, at rest
 N_SIDE = 24
 DX_M = 0.01
-#: timed force passes (the median is reported), after one untimed warm-up pass
-PASSES = 7
+#: timed force passes (the median is reported), after one untimed warm-up pass; on this project's VM
+#: the median of 7 scattered by ±17 % within minutes, of 21 by ±4 % (twenty-second session)
+PASSES = 21
 
 
 def reference_simulation():
@@ -54,7 +55,7 @@ def reference_simulation():
 def reference_pair_ns(passes: int = PASSES) -> dict:
     """Time the reference block's force pass on one thread: ``{"pair_ns": median ns per listed
     pair (half list: each pair once), "pass_s": median seconds per pass, "pairs": listed pairs,
-    "particles", "passes"}``.  Numba's thread count is restored afterwards; about 0.3-1 s."""
+    "particles", "passes"}``.  Numba's thread count is restored afterwards; about 1 s."""
     sim = reference_simulation()
     previous = numba.get_num_threads()
     numba.set_num_threads(1)
