@@ -155,7 +155,7 @@ def run_case(case_cfg: dict, particle_spacing_m: float, run_dir, *, duration_s: 
                             "wall_s_per_simulated_s": wall / max(sim.time_s - t_sim0, 1e-12),
                             "ns_per_particle_step": 1e9 * wall / max(steps * n_particles, 1),
                             "time_by_phase": sim.run_time_by_phase,
-                            "reference_pair_ns": reference, "cpu_shares": cpu_split, "cpu_shares": cpu_split},
+                            "reference_pair_ns": reference, "cpu_shares": cpu_split},
         "counts": counts, "surfsph_version": __version__, "git_revision": revision,
     }
     record = {"started_utc": started_utc.isoformat(timespec="seconds"),
