@@ -31,7 +31,7 @@ def machine_description() -> dict:
     """What ran a run or benchmark: CPU model, its nominal clock [MHz], logical CPUs, widest SIMD.
 
     From /proc/cpuinfo (Linux); fields it lacks are None.  Recorded because the speed of this
-    project's virtual machines differs by up to 2x between days (README "Cost"): a cost figure is
+    project's virtual machines differs by up to 2.8x between days (README "Cost"): a cost figure is
     comparable only with figures from the same CPU."""
     import os
 
@@ -74,7 +74,7 @@ def cpu_times() -> dict | None:
 def cpu_shares(before: dict | None, after: dict | None) -> dict | None:
     """Shares of the machine's CPU time between two ``cpu_times()`` readings: busy (user, nice,
     system, irq, softirq), idle, iowait and steal — the time the hypervisor gave to other guests,
-    which on a shared virtual machine is the cause of a slow day.  None when either is missing or
+    one cause of a slow hour on a shared virtual machine (not the only one: README "Cost").  None when either is missing or
     no time passed."""
     if not before or not after:
         return None
