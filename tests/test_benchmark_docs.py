@@ -127,3 +127,20 @@ def test_compare_windows_reads_a_means_file_and_its_differences(tmp_path):
                          text=True).stdout
     b = [json.loads(line) for line in cut.splitlines()][1]
     assert b["lines"][1]["x_m"] == [0.5] and b["lines"][1]["height_diff_m"] == [-0.01]
+
+
+def test_bench_revisions_refuses_an_unknown_revision_or_overlay_in_one_line(tmp_path):
+    """benchmarks/bench_revisions.py names what is wrong in one line and exits non-zero, before it
+    builds a scene: a revision git does not know, an overlay that does not exist."""
+    bench = [sys.executable, str(ROOT / "benchmarks" / "bench_revisions.py")]
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    missing = subprocess.run([*bench, "--case-config", "nosuch.yaml"], capture_output=True, text=True, env=env,
+                             cwd=tmp_path)
+    assert missing.returncode == 2 and "--case-config nosuch.yaml: no such file" in missing.stderr
+    assert not missing.stdout
+    unknown = subprocess.run([*bench, "--case", "test3", "--against", "no-such-revision-here"], capture_output=True,
+                             text=True, env=env, cwd=tmp_path)
+    message = unknown.stderr.strip().splitlines()
+    assert unknown.returncode != 0 and not unknown.stdout
+    assert len(message) == 1 and message[0].startswith("bench_revisions: git rev-parse") and \
+        "no-such-revision-here" in message[0]

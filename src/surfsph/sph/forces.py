@@ -22,7 +22,7 @@ from numba import get_num_threads, njit, prange
 
 from .integrate import _bed_facet  # (correction.py and shifting.py import it from here too)
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
-from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, wall_candidates
+from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, pair_walls, wall_candidates
 
 # indices into the 6-component symmetric tensor storage (n, 6)
 XX, XY, XZ, YY, YZ, ZZ = 0, 1, 2, 3, 4, 5
@@ -505,7 +505,111 @@ def _analytic_walls_at_depth(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
     return fx, fy, fz
 
 
-@njit(cache=True, parallel=True, fastmath={"contract", "arcp", "nsz", "reassoc"})
+_FAST_MATH = {"contract", "arcp", "nsz", "reassoc"}
+
+
+@njit(cache=True, inline="always", fastmath=_FAST_MATH)
+def _fluid_pairs(a, lists, state_a, constants, outputs, dim, symmetric, use_sps, gather_grad, use_av, use_delta,
+                 cell_relative):
+    """The fluid pair terms of particle a in :func:`_interaction_blocks` (formulas in :func:`interactions`).
+
+    Returns a's sums (dv/dt, dρ/dt, the largest μ, and the strain-rate sums with ``gather_grad``);
+    with ``symmetric`` also adds b's terms.  The switches after ``outputs`` are arguments so that
+    the caller can pass constants: inlined with constants, the compiler drops the branches they rule
+    out (the lean copies of the loop); the other arguments come in tuples, because Python passes a
+    call of more than 30 arguments as ``*args``, which Numba does not inline."""
+    record, nbr_start, nbr_index, cell_column, cell_size = lists
+    (xa, ya, za, cxa, cya, cza, ua, va, wa, m_a, rho_a, pa_term, c_a, txx, txy, txz, tyy, tyz, tzz,
+     vol_a) = state_a
+    (h, support2, eta2, inv_h, grad_scale, visc4, artificial_viscosity_alpha, delta_factor, hydro_factor,
+     reference_density, inv_gamma) = constants
+    acceleration, density_rate, strain_out = outputs
+    zi = dim - 1
+    ax = ay = az = 0.0
+    drho = 0.0
+    mu_max = 0.0
+    sxx = syy = szz = sxy = sxz = syz = 0.0
+    for k in range(nbr_start[a], nbr_start[a + 1]):
+        b = nbr_index[k]
+        rx = xa - float(record[b, R_X])
+        ry = ya - float(record[b, R_Y])
+        rz = za - float(record[b, R_Z])
+        if cell_relative:  # r_ab = (i_a − i_b) L + (s_a − s_b), both offsets exact in float64
+            rx += (cxa - float(record[b, cell_column])) * cell_size
+            ry += (cya - float(record[b, cell_column + 1])) * cell_size
+            rz += (cza - float(record[b, cell_column + 2])) * cell_size
+        r2 = rx * rx + ry * ry + rz * rz
+        if r2 >= support2:
+            continue
+        q = math.sqrt(r2) * inv_h
+        t = 1.0 - 0.5 * q
+        f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
+        gx = f * rx
+        gy = f * ry
+        gz = f * rz
+        vx = ua - float(record[b, R_U])
+        vy = va - float(record[b, R_V])
+        vz = wa - float(record[b, R_W])
+        m_b = float(record[b, R_M])
+        rho_b = float(record[b, R_RHO])
+        v_dot_grad = vx * gx + vy * gy + vz * gz
+        inv_r2e = 1.0 / (r2 + eta2)
+        inv_rho_sum = 1.0 / (rho_a + rho_b)
+        p_term = pa_term + float(record[b, R_P])
+        r_dot_grad = rx * gx + ry * gy + rz * gz
+        visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
+        v_dot_r = vx * rx + vy * ry + vz * rz
+        mu = abs(h * v_dot_r * inv_r2e)
+        if mu > mu_max:
+            mu_max = mu
+        if use_av and v_dot_r < 0.0:
+            # Π_ab = −α c̄ μ_ab / ρ̄ = α c̄ |μ_ab| / ρ̄, c̄ = (c_a + c_b)/2, ρ̄ = (ρ_a + ρ_b)/2 (μ_ab < 0)
+            p_term += artificial_viscosity_alpha * (c_a + float(record[b, R_C])) * mu * inv_rho_sum
+        fx = visc * vx - p_term * gx
+        fy = visc * vy - p_term * gy
+        fz = visc * vz - p_term * gz
+        if use_sps:
+            pxx = txx + float(record[b, R_TAU + XX])
+            pxy = txy + float(record[b, R_TAU + XY])
+            pxz = txz + float(record[b, R_TAU + XZ])
+            pyy = tyy + float(record[b, R_TAU + YY])
+            pyz = tyz + float(record[b, R_TAU + YZ])
+            pzz = tzz + float(record[b, R_TAU + ZZ])
+            fx += pxx * gx + pxy * gy + pxz * gz
+            fy += pxy * gx + pyy * gy + pyz * gz
+            fz += pxz * gx + pyz * gy + pzz * gz
+        ax += m_b * fx
+        ay += m_b * fy
+        az += m_b * fz
+        drho += m_b * v_dot_grad
+        if use_delta:
+            rho_h = reference_density * ((1.0 + hydro_factor * rz) ** inv_gamma - 1.0)
+            # r_ba·∇_a W_ab = −r_dot_grad
+            drho -= delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * r_dot_grad * inv_r2e
+        if gather_grad:
+            vol_b = m_b / rho_b
+            sxx -= vol_b * vx * gx
+            syy -= vol_b * vy * gy
+            szz -= vol_b * vz * gz
+            sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
+            sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
+            syz -= 0.5 * vol_b * (vy * gz + vz * gy)
+        if symmetric:
+            acceleration[b, 0] -= m_a * fx
+            if dim == 3:
+                acceleration[b, 1] -= m_a * fy
+            acceleration[b, zi] -= m_a * fz
+            db = m_a * v_dot_grad
+            if use_delta:
+                rho_h_ba = reference_density * ((1.0 - hydro_factor * rz) ** inv_gamma - 1.0)
+                db -= delta_factor * vol_a * (rho_a - rho_b - rho_h_ba) * r_dot_grad * inv_r2e
+            density_rate[b] += db
+            if gather_grad:
+                _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
+    return ax, ay, az, drho, mu_max, sxx, syy, szz, sxy, sxz, syz
+
+
+@njit(cache=True, parallel=True, fastmath=_FAST_MATH)
 def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, block_start, symmetric,
                         fixed_boundary_positions, fixed_start, fixed_index,
                         moving_boundary_positions, moving_start, moving_index,
@@ -544,6 +648,14 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
     n_image_planes = image_planes.shape[0]
     image_constants = (h, support, support2, eta2, grad_scale, visc4, use_av, artificial_viscosity_alpha,
                        image_hydro, image_no_slip)
+    pair_lists = (record, nbr_start, nbr_index, cell_column, cell_size)
+    pair_constants = (h, support2, eta2, inv_h, grad_scale, visc4, artificial_viscosity_alpha, delta_factor,
+                      hydro_factor, reference_density, inv_gamma)
+    pair_outputs = (acceleration, density_rate, strain_out)
+    # the study's set (half list, SPS, no AV, no δ-SPH, float64 record) in 3D and in 2D runs a copy
+    # of the fluid pair loop with those switches constant, which the compiler strips from it; any other
+    # set runs the general copy (issue 7; benchmarks/bench_revisions.py, 0.04 m scene, README "Cost")
+    lean = symmetric and use_sps and not use_av and not use_delta and not cell_relative
     for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
         # the mirror images' scratch: a pair's walls, which of them are orthogonal, a's candidate planes
         wall = np.empty((MAX_PAIR_WALLS, 6))
@@ -581,106 +693,64 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                 az = 0.0
                 drho = 0.0
                 mu_max = 0.0
-                sxx = syy = szz = sxy = sxz = syz = 0.0
                 near = False
                 n_cand = 0
                 if images:
                     near, n_cand = wall_candidates(a, image_frame, n_image_planes, image_has_bed, support, cand)
                     if near:  # a's self-image (r = 0; b = a)
-                        state_a = (ua, va, wa, rho_a, m_a, pa_term, c_a)
+                        state_img_a = (ua, va, wa, rho_a, m_a, pa_term, c_a)
                         bed_a = (image_frame[a, F_HEIGHT], image_frame[a, F_SX], image_frame[a, F_SY])
-                        iax, iay, iaz, idr, imu = pair_images(
-                            a, a, 0.0, 0.0, 0.0, state_a, state_a, bed_a, image_frame, cand, n_cand, image_has_bed,
-                            image_planes, wall, ortho, image_constants, False, acceleration, density_rate, max_mu)
+                        m = pair_walls(a, a, 0.0, 0.0, 0.0, bed_a, image_frame, cand, n_cand, image_has_bed,
+                                       image_planes, wall, support, support2)
+                        iax, iay, iaz, idr, imu = pair_images(a, a, 0.0, 0.0, 0.0, state_img_a, state_img_a, m, wall,
+                                                              ortho, image_constants, False, acceleration,
+                                                              density_rate, max_mu)
                         ax += iax
                         ay += iay
                         az += iaz
                         drho += idr
                         mu_max = max(mu_max, imu)
-                for k in range(nbr_start[a], nbr_start[a + 1]):
-                    b = nbr_index[k]
-                    rx = xa - float(record[b, R_X])
-                    ry = ya - float(record[b, R_Y])
-                    rz = za - float(record[b, R_Z])
-                    if cell_relative:  # r_ab = (i_a − i_b) L + (s_a − s_b), both offsets exact in float64
-                        rx += (cxa - float(record[b, cell_column])) * cell_size
-                        ry += (cya - float(record[b, cell_column + 1])) * cell_size
-                        rz += (cza - float(record[b, cell_column + 2])) * cell_size
-                    r2 = rx * rx + ry * ry + rz * rz
-                    if r2 >= support2:
-                        continue
-                    q = math.sqrt(r2) * inv_h
-                    t = 1.0 - 0.5 * q
-                    f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
-                    gx = f * rx
-                    gy = f * ry
-                    gz = f * rz
-                    vx = ua - float(record[b, R_U])
-                    vy = va - float(record[b, R_V])
-                    vz = wa - float(record[b, R_W])
-                    m_b = float(record[b, R_M])
-                    rho_b = float(record[b, R_RHO])
-                    v_dot_grad = vx * gx + vy * gy + vz * gz
-                    inv_r2e = 1.0 / (r2 + eta2)
-                    inv_rho_sum = 1.0 / (rho_a + rho_b)
-                    p_term = pa_term + float(record[b, R_P])
-                    r_dot_grad = rx * gx + ry * gy + rz * gz
-                    visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
-                    v_dot_r = vx * rx + vy * ry + vz * rz
-                    mu = abs(h * v_dot_r * inv_r2e)
-                    if mu > mu_max:
-                        mu_max = mu
-                    if use_av and v_dot_r < 0.0:
-                        # Π_ab = −α c̄ μ_ab / ρ̄ = α c̄ |μ_ab| / ρ̄, c̄ = (c_a + c_b)/2, ρ̄ = (ρ_a + ρ_b)/2 (μ_ab < 0)
-                        p_term += artificial_viscosity_alpha * (c_a + float(record[b, R_C])) * mu * inv_rho_sum
-                    fx = visc * vx - p_term * gx
-                    fy = visc * vy - p_term * gy
-                    fz = visc * vz - p_term * gz
-                    if use_sps:
-                        pxx = txx + float(record[b, R_TAU + XX])
-                        pxy = txy + float(record[b, R_TAU + XY])
-                        pxz = txz + float(record[b, R_TAU + XZ])
-                        pyy = tyy + float(record[b, R_TAU + YY])
-                        pyz = tyz + float(record[b, R_TAU + YZ])
-                        pzz = tzz + float(record[b, R_TAU + ZZ])
-                        fx += pxx * gx + pxy * gy + pxz * gz
-                        fy += pxy * gx + pyy * gy + pyz * gz
-                        fz += pxz * gx + pyz * gy + pzz * gz
-                    ax += m_b * fx
-                    ay += m_b * fy
-                    az += m_b * fz
-                    drho += m_b * v_dot_grad
-                    if use_delta:
-                        rho_h = reference_density * ((1.0 + hydro_factor * rz) ** inv_gamma - 1.0)
-                        # r_ba·∇_a W_ab = −r_dot_grad
-                        drho -= delta_factor * (m_b / rho_b) * (rho_b - rho_a - rho_h) * r_dot_grad * inv_r2e
-                    if gather_grad:
-                        vol_b = m_b / rho_b
-                        sxx -= vol_b * vx * gx
-                        syy -= vol_b * vy * gy
-                        szz -= vol_b * vz * gz
-                        sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
-                        sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
-                        syz -= 0.5 * vol_b * (vy * gz + vz * gy)
-                    if symmetric:
-                        acceleration[b, 0] -= m_a * fx
-                        if dim == 3:
-                            acceleration[b, 1] -= m_a * fy
-                        acceleration[b, zi] -= m_a * fz
-                        db = m_a * v_dot_grad
-                        if use_delta:
-                            rho_h_ba = reference_density * ((1.0 - hydro_factor * rz) ** inv_gamma - 1.0)
-                            db -= delta_factor * vol_a * (rho_a - rho_b - rho_h_ba) * r_dot_grad * inv_r2e
-                        density_rate[b] += db
-                        if gather_grad:
-                            _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
-                    if near:  # b's images across the walls a and b both face (mirror.pair_images)
-                        state_b = (float(record[b, R_U]), float(record[b, R_V]), float(record[b, R_W]), rho_b,
-                                   m_b, float(record[b, R_P]), float(record[b, R_C]))
-                        iax, iay, iaz, idr, imu = pair_images(
-                            a, b, rx, ry, rz, state_a, state_b, bed_a, image_frame, cand, n_cand, image_has_bed,
-                            image_planes, wall, ortho, image_constants, symmetric, acceleration, density_rate,
-                            max_mu)
+                # the fluid pairs first, then (near a wall) the images of the same neighbours: the
+                # fluid loop stays free of the image code, which takes registers even where it is idle
+                state_a = (xa, ya, za, cxa, cya, cza, ua, va, wa, m_a, rho_a, pa_term, c_a, txx, txy, txz, tyy, tyz,
+                           tzz, vol_a)
+                if lean and dim == 3:
+                    sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
+                                        3, True, True, gather_grad, False, False, False)
+                elif lean and dim == 2:
+                    sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
+                                        2, True, True, gather_grad, False, False, False)
+                else:
+                    sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
+                                        dim, symmetric, use_sps, gather_grad, use_av, use_delta, cell_relative)
+                fax, fay, faz, fdrho, fmu, sxx, syy, szz, sxy, sxz, syz = sums
+                ax += fax
+                ay += fay
+                az += faz
+                drho += fdrho
+                mu_max = max(mu_max, fmu)
+                if near:  # the images of a's neighbours across the walls a and b both face (mirror.pair_images)
+                    for k in range(nbr_start[a], nbr_start[a + 1]):
+                        b = nbr_index[k]
+                        rx = xa - float(record[b, R_X])
+                        ry = ya - float(record[b, R_Y])
+                        rz = za - float(record[b, R_Z])
+                        if cell_relative:
+                            rx += (cxa - float(record[b, cell_column])) * cell_size
+                            ry += (cya - float(record[b, cell_column + 1])) * cell_size
+                            rz += (cza - float(record[b, cell_column + 2])) * cell_size
+                        if rx * rx + ry * ry + rz * rz >= support2:
+                            continue
+                        m = pair_walls(a, b, rx, ry, rz, bed_a, image_frame, cand, n_cand, image_has_bed,
+                                       image_planes, wall, support, support2)
+                        if m == 0:  # most pairs: no image inside the support; b's state is not read
+                            continue
+                        state_b = (float(record[b, R_U]), float(record[b, R_V]), float(record[b, R_W]),
+                                   float(record[b, R_RHO]), float(record[b, R_M]), float(record[b, R_P]),
+                                   float(record[b, R_C]))
+                        iax, iay, iaz, idr, imu = pair_images(a, b, rx, ry, rz, state_img_a, state_b, m, wall, ortho,
+                                                              image_constants, symmetric, acceleration, density_rate,
+                                                              max_mu)
                         ax += iax
                         ay += iay
                         az += iaz

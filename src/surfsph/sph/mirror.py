@@ -37,9 +37,11 @@ while the pressure, density-rate and artificial-viscosity terms keep the free-sl
 Across a set T of orthogonal walls the reversal is applied once per wall.  The SPS stress of the
 images is still left out, so the wall friction is laminar only.
 
-The image terms ride on the fluid pair loop of forces.interactions (one neighbour pass for fluid
-and images: b's row is read once for both, issue 7's fused passes): for a pair (a, b) inside the
-support the image geometry follows from the pair's separation r = x_a − x_b, the vector from b's
+The image terms run inside the force pass of forces.interactions, right after a particle's fluid
+pairs, over the same neighbours (b's row is still in cache; the fluid loop itself carries no image
+code, which cost it registers everywhere, issue 7): :func:`pair_walls` decides from the wall frames
+alone whether a pair has an image inside the support (most have none) and :func:`pair_images` adds
+its terms.  For a pair (a, b) inside the support the image geometry follows from the pair's separation r = x_a − x_b, the vector from b's
 image to a being r + 2 Σ_T d_b,p n_p; on the bed the pair's plane is the mean of the two tangent
 planes at the midpoint, so d_a + d_b = (H_a + H_b + ½ (s_a − s_b)·r_h)/√(1 + |s̄|²) and
 d_a − d_b = n·r, with H the height above the particle's own bed facet, s its slopes and s̄ their
@@ -72,7 +74,7 @@ WALL_IMAGE_SLIPS = ("free", "no_slip")
 ORTHOGONAL_TOLERANCE = 1e-6
 #: at most this many walls within the support of one pair (a box corner has three, plus the bed)
 MAX_PAIR_WALLS = 6
-# wall_candidates and pair_images are inlined into forces._interaction_blocks, whose Numba cache
+# wall_candidates, pair_walls and pair_images are inlined into forces._interaction_blocks, whose Numba cache
 # is keyed on forces.py alone: after editing them, touch forces.py (or clear __pycache__).
 
 #: columns of the per-particle wall frame (:func:`image_frames`): height above the own bed facet
@@ -138,23 +140,13 @@ def wall_candidates(a, frame, n_planes, has_bed, support, cand):
 
 
 @njit(cache=True, inline="always")
-def pair_images(a, b, rx, ry, rz, state_a, state_b, bed_a, frame, cand, n_cand, has_bed, plane_frames, wall,
-                ortho, constants, write_b, acceleration, density_rate, max_mu):
-    """The image terms of the pair (a, b), r = x_a − x_b inside the support (b = a, r = 0: a's
-    self-image), for a with its candidate planes ``cand[:n_cand]`` (:func:`wall_candidates`).
-
-    ``state_a``, ``state_b``: (u, v, w, ρ, m, P/ρ², c) of a and b; ``bed_a``: a's (H, ∂_x z_b, ∂_y z_b)
-    (frame columns, held in registers across a's pairs); ``constants``: (h, 2h, 4h², η²,
-    the kernel gradient's scale, 4ν0, AV on?, α, 2 ρ0 g_i, no slip?) (tuples: a call of more than
-    30 arguments is not inlined by Numba).  Returns a's increments (dv/dt, dρ/dt, the largest μ);
-    with ``write_b`` (a half list, b ≠ a) adds b's terms with a's image to ``acceleration``,
-    ``density_rate`` and ``max_mu``.  ``wall``, ``ortho``: scratch rows of the pair's walls
-    (nx, ny, nz, U·n, d_a, d_b) and of which of them are orthogonal."""
-    ua, va, wa, rho_a, m_a, pa, ca = state_a
-    ub, vb, wb, rho_b, m_b, pb, cb = state_b
-    h, support, support2, eta2, grad_scale, visc4, use_av, alpha, hydro, no_slip = constants
-    dim = acceleration.shape[1]
-    zi = dim - 1
+def pair_walls(a, b, rx, ry, rz, bed_a, frame, cand, n_cand, has_bed, plane_frames, wall, support, support2):
+    """The walls across which the pair (a, b), r = x_a − x_b inside the support (b = a, r = 0: a's
+    self-image), has an image inside the support, for a with its candidate planes ``cand[:n_cand]``
+    (:func:`wall_candidates`) and its bed frame ``bed_a`` = (H, ∂_x z_b, ∂_y z_b) (frame columns,
+    held in registers across a's pairs).  Writes them into the scratch rows ``wall[:m]`` as
+    (nx, ny, nz, U·n, d_a, d_b) and returns m (0: no image, the common case, decided from the
+    frames alone before :func:`pair_images` reads anything of b's state)."""
     # the walls both a and b face within the support: an image across a set of them is inside it
     # only if d_a + d_b < 2h for each (|r'|² = |r_t|² + Σ (d_a + d_b)²)
     m = 0
@@ -198,6 +190,25 @@ def pair_images(a, b, rx, ry, rz, state_a, state_b, bed_a, frame, cand, n_cand, 
                 wall[m, 4] = d_a
                 wall[m, 5] = d_b
                 m += 1
+    return m
+
+
+@njit(cache=True, inline="always")
+def pair_images(a, b, rx, ry, rz, state_a, state_b, m, wall, ortho, constants, write_b, acceleration, density_rate,
+                max_mu):
+    """The image terms of the pair (a, b), r = x_a − x_b inside the support (b = a, r = 0: a's
+    self-image), across the m walls :func:`pair_walls` wrote into ``wall``.
+
+    ``state_a``, ``state_b``: (u, v, w, ρ, m, P/ρ², c) of a and b; ``constants``: (h, 2h, 4h², η²,
+    the kernel gradient's scale, 4ν0, AV on?, α, 2 ρ0 g_i, no slip?) (tuples: a call of more than
+    30 arguments is not inlined by Numba).  Returns a's increments (dv/dt, dρ/dt, the largest μ);
+    with ``write_b`` (a half list, b ≠ a) adds b's terms with a's image to ``acceleration``,
+    ``density_rate`` and ``max_mu``.  ``ortho``: scratch of which of the walls are orthogonal."""
+    ua, va, wa, rho_a, m_a, pa, ca = state_a
+    ub, vb, wb, rho_b, m_b, pb, cb = state_b
+    h, support, support2, eta2, grad_scale, visc4, use_av, alpha, hydro, no_slip = constants
+    dim = acceleration.shape[1]
+    zi = dim - 1
     ax = ay = az = 0.0
     drho = 0.0
     mu_max = 0.0

@@ -1,0 +1,176 @@
+"""The force pass of the working tree against the same pass of another git revision, alternated in
+one process on one scene (issue 7): a kernel change's speed-up as a ratio that the machine's drift
+does not distort.
+
+On this shared VM the same force pass takes 0.36 or 0.56 s from one minute to the next, so two
+versions timed in separate processes cannot be compared.  Here the scene (a named case at
+``--dx``, its physics applied, ``--case-config`` overlays as in bench_solver.py) is built once with
+the working tree's code and advanced a few steps; then ``--rounds`` rounds each time ``--passes``
+force passes (``Simulation.force_pass``: packing, the pair pass, the walls and their mirror
+images) of every variant in turn, on the same state: the working tree's kernels and the
+revision's (``surfsph/sph/forces.py`` and the sph modules it imports, read with ``git show REV:...``
+into a package of their own under the temporary directory, compiled there once and cached), each
+with all wall terms and, when the case has mirror images, without the images.  The revision's
+``forces.pack_state`` and ``forces.interactions`` must take the working tree's arguments.
+
+One JSON object per variant (seconds per pass in every round, best and median, the revision's
+median over the working tree's for the same variant: > 1 = the working tree is faster) and one
+with the largest differences between the two versions' dv/dt, dρ/dt and max μ, relative to the
+largest value (round-off: the sums' order may differ).
+
+    PYTHONPATH=src python benchmarks/bench_revisions.py --against HEAD --case test3_mirror_sps5 \\
+        --case-config config/options_3d.yaml --threads 2
+
+Threads: --threads (default 2; set before anything runs).  Run nothing else beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SPH = "src/surfsph/sph"
+_RELATIVE_IMPORT = re.compile(r"^\s*from \.(\w+) import", re.MULTILINE)
+
+
+def _git(*args: str) -> str:
+    try:
+        return subprocess.run(["git", "-C", str(ROOT), *args], check=True, capture_output=True,
+                              text=True).stdout
+    except (OSError, subprocess.CalledProcessError) as exc:
+        detail = getattr(exc, "stderr", "") or str(exc)
+        raise SystemExit(f"bench_revisions: git {' '.join(args)} failed: {detail.strip()}") from None
+
+
+def revision_kernels(revision: str):
+    """Import the revision's sph/forces.py (and the sph modules it imports) as a package of its own."""
+    sha = _git("rev-parse", "--verify", f"{revision}^{{commit}}").strip()
+    package = f"surfsph_rev_{sha[:12]}"
+    base = Path(tempfile.gettempdir()) / "surfsph_bench_revisions"
+    target = base / package
+    if not (target / "forces.py").exists():
+        staging = base / f".{package}.partial"
+        staging.mkdir(parents=True, exist_ok=True)
+        (staging / "__init__.py").write_text("")
+        todo, done = ["forces"], set()
+        while todo:
+            name = todo.pop()
+            if name in done:
+                continue
+            text = _git("show", f"{sha}:{SPH}/{name}.py")
+            if re.search(r"^\s*from \.\.", text, re.MULTILINE):
+                raise SystemExit(f"bench_revisions: {SPH}/{name}.py at {revision} imports from outside "
+                                 "surfsph/sph; only the sph kernels can be compared")
+            (staging / f"{name}.py").write_text(text)
+            done.add(name)
+            todo.extend(_RELATIVE_IMPORT.findall(text))
+        staging.rename(target)
+    sys.path.insert(0, str(base))
+    return importlib.import_module(f"{package}.forces"), sha
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--against", default="HEAD", help="git revision to compare the working tree with")
+    ap.add_argument("--case", default="test3_mirror_sps5", help="a case of the configuration (its physics applied)")
+    ap.add_argument("--case-config", action="append", default=[], metavar="YAML",
+                    help="configuration overlay after config/config.yaml (repeatable)")
+    ap.add_argument("--dx", type=float, default=0.04, help="particle spacing [m]")
+    ap.add_argument("--steps", type=int, default=3, help="steps advanced before timing")
+    ap.add_argument("--rounds", type=int, default=6)
+    ap.add_argument("--passes", type=int, default=3, help="force passes per variant per round")
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args(argv)
+    if args.rounds < 1 or args.passes < 1 or args.threads < 1 or args.steps < 0 or args.dx <= 0:
+        ap.error("--rounds, --passes and --threads must be >= 1, --steps >= 0 and --dx > 0")
+    overlays = [Path(p) for p in args.case_config]
+    for path in overlays:
+        if not path.is_file():
+            ap.error(f"--case-config {path}: no such file")
+    import numba
+    import numpy as np
+
+    numba.set_num_threads(args.threads)
+    sys.path.insert(0, str(ROOT / "src"))
+    from surfsph.config import case_config, load_config
+    from surfsph.errors import ConfigError
+    from surfsph.scene import build_scene
+    from surfsph.sph import forces as working
+    from surfsph.sph import solver as solver_module
+
+    try:
+        case = case_config(load_config([ROOT / "config" / "config.yaml", *overlays]), args.case)
+    except ConfigError as exc:
+        raise SystemExit(f"bench_revisions: {exc}") from None
+    old, sha = revision_kernels(args.against)
+    sim = build_scene(case, args.dx, sample_interval_s=None).simulation
+    for _ in range(args.steps):
+        sim.begin_step()
+        sim.advance(1e9)
+    pos, vel, rho = sim.pos, sim.vel, sim.rho
+    kinds = {"all walls": {}}
+    if sim.settings.wall_images == "mirror":
+        kinds["no images"] = {"include_images": False}
+    versions = {"working tree": working, f"revision {sha[:12]}": old}
+
+    def one_pass(module, options):
+        solver_module.forces = module
+        try:
+            sim.force_pass(pos, vel, rho, **options)
+        except TypeError as exc:
+            raise SystemExit(f"bench_revisions: the revision's kernels do not take this tree's arguments "
+                             f"({exc}); compare revisions with the same forces.interactions") from None
+        finally:
+            solver_module.forces = working
+        return sim.acc.copy(), sim.drho.copy(), sim.max_mu.copy()
+
+    results, first_call_s = {}, {}
+    for version, module in versions.items():  # compiles (or loads from cache) every variant first
+        for kind, options in kinds.items():
+            started = time.perf_counter()
+            results[version, kind] = one_pass(module, options)
+            first_call_s[version, kind] = time.perf_counter() - started
+    times = {key: [] for key in results}
+    for _ in range(args.rounds):
+        for version, module in versions.items():
+            for kind, options in kinds.items():
+                started = time.perf_counter()
+                for _ in range(args.passes):
+                    one_pass(module, options)
+                times[version, kind].append((time.perf_counter() - started) / args.passes)
+    revision_name = f"revision {sha[:12]}"
+    head = _git("rev-parse", "HEAD").strip()
+    working_tree = head + ("+uncommitted" if _git("status", "--porcelain", "--", "src").strip() else "")
+    for (version, kind), t in times.items():
+        median = statistics.median(t)
+        print(json.dumps({
+            "case": args.case, "dx_m": args.dx, "n_fluid": sim.n_fluid, "threads": args.threads,
+            "version": version, "revision": sha, "working_tree": working_tree, "walls": kind, "rounds": args.rounds,
+            "passes_per_round": args.passes, "pass_s": [round(v, 4) for v in t],
+            "best_pass_s": round(min(t), 4), "median_pass_s": round(median, 4),
+            "first_call_s": round(first_call_s[version, kind], 2),
+            "revision_over_working_median": round(statistics.median(times[revision_name, kind]) / median, 3),
+            "ns_per_particle_pass": round(1e9 * median / sim.n_fluid, 1),
+        }), flush=True)
+    for kind in kinds:
+        new, ref = results["working tree", kind], results[revision_name, kind]
+        print(json.dumps({
+            "case": args.case, "walls": kind, "revision": sha,
+            "max_relative_difference": {
+                name: float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
+                for name, a, b in zip(("acceleration", "density_rate", "max_mu"), new, ref)},
+        }), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
