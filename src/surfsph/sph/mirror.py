@@ -40,8 +40,9 @@ images is still left out, so the wall friction is laminar only.
 The image terms run inside the force pass of forces.interactions, right after a particle's fluid
 pairs, over the same neighbours (b's row is still in cache; the fluid loop itself carries no image
 code, which cost it registers everywhere, issue 7): :func:`pair_walls` decides from the wall frames
-alone whether a pair has an image inside the support (most have none) and :func:`pair_images` adds
-its terms.  For a pair (a, b) inside the support the image geometry follows from the pair's separation r = x_a − x_b, the vector from b's
+alone whether a pair has an image inside the support (on the 0.04 m scene two thirds of the pairs
+near a wall have none) and :func:`pair_images` adds its terms.  For a pair (a, b) inside the
+support the image geometry follows from the pair's separation r = x_a − x_b, the vector from b's
 image to a being r + 2 Σ_T d_b,p n_p; on the bed the pair's plane is the mean of the two tangent
 planes at the midpoint, so d_a + d_b = (H_a + H_b + ½ (s_a − s_b)·r_h)/√(1 + |s̄|²) and
 d_a − d_b = n·r, with H the height above the particle's own bed facet, s its slopes and s̄ their
@@ -74,8 +75,8 @@ WALL_IMAGE_SLIPS = ("free", "no_slip")
 ORTHOGONAL_TOLERANCE = 1e-6
 #: at most this many walls within the support of one pair (a box corner has three, plus the bed)
 MAX_PAIR_WALLS = 6
-# wall_candidates, pair_walls and pair_images are inlined into forces._interaction_blocks, whose Numba cache
-# is keyed on forces.py alone: after editing them, touch forces.py (or clear __pycache__).
+# wall_candidates, pair_walls and pair_images are inlined into forces._interaction_blocks, whose
+# Numba cache is keyed on forces.py alone: after editing them, touch forces.py (or clear __pycache__).
 
 #: columns of the per-particle wall frame (:func:`image_frames`): height above the own bed facet
 #: H = z − z_b [m], the facet's slopes ∂_x z_b, ∂_y z_b, then the signed distance to every plane [m]
