@@ -45,7 +45,7 @@ _RELATIVE_IMPORT = re.compile(r"^\s*from \.(\w+) import", re.MULTILINE)
 def _git(*args: str) -> str:
     try:
         return subprocess.run(["git", "-C", str(ROOT), *args], check=True, capture_output=True,
-                              text=True).stdout
+                              encoding="utf-8").stdout
     except (OSError, subprocess.CalledProcessError) as exc:
         detail = getattr(exc, "stderr", "") or str(exc)
         raise SystemExit(f"bench_revisions: git {' '.join(args)} failed: {detail.strip()}") from None
@@ -70,7 +70,7 @@ def revision_kernels(revision: str):
             if re.search(r"^\s*from \.\.", text, re.MULTILINE):
                 raise SystemExit(f"bench_revisions: {SPH}/{name}.py at {revision} imports from outside "
                                  "surfsph/sph; only the sph kernels can be compared")
-            (staging / f"{name}.py").write_text(text)
+            (staging / f"{name}.py").write_text(text, encoding="utf-8")
             done.add(name)
             todo.extend(_RELATIVE_IMPORT.findall(text))
         staging.rename(target)
