@@ -47,7 +47,8 @@ def _git(*args: str) -> str:
         return subprocess.run(["git", "-C", str(ROOT), *args], check=True, capture_output=True,
                               encoding="utf-8").stdout
     except (OSError, subprocess.CalledProcessError) as exc:
-        detail = "; ".join(line.strip() for line in (getattr(exc, "stderr", "") or str(exc)).splitlines() if line.strip())
+        lines = (getattr(exc, "stderr", "") or str(exc)).splitlines()
+        detail = "; ".join(line.strip() for line in lines if line.strip())
         raise SystemExit(f"bench_revisions: git {' '.join(args)} failed: {detail}") from None
 
 
