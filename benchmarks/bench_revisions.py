@@ -21,6 +21,10 @@ largest value (round-off: the sums' order may differ).
     PYTHONPATH=src python benchmarks/bench_revisions.py --against HEAD --case test3_mirror_sps5 \\
         --case-config config/options_3d.yaml --threads 2
 
+``--dambreak N`` times bench_solver.py's 3D dam break of ≈ N particles instead (``--physics``
+av / sps and ``--walls`` particles / analytic as there, the SPS as a pre-pass; the force pass
+only, so the SPS pre-pass is not timed).
+
 Threads: --threads (default 2; set before anything runs).  Run nothing else beside it.
 """
 
@@ -90,9 +94,15 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=6)
     ap.add_argument("--passes", type=int, default=3, help="force passes per variant per round")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--dambreak", type=int, default=0, metavar="N",
+                    help="time bench_solver.py's 3D dam break of about N particles instead of --case")
+    ap.add_argument("--physics", choices=("av", "sps"), default="av", help="with --dambreak")
+    ap.add_argument("--walls", choices=("particles", "analytic"), default="analytic", help="with --dambreak")
     args = ap.parse_args(argv)
     if args.rounds < 1 or args.passes < 1 or args.threads < 1 or args.steps < 0 or args.dx <= 0:
         ap.error("--rounds, --passes and --threads must be >= 1, --steps >= 0 and --dx > 0")
+    if args.dambreak < 0 or 0 < args.dambreak < 100:
+        ap.error(f"--dambreak {args.dambreak}: allowed 0 (off) or at least 100 particles")
     overlays = [Path(p) for p in args.case_config]
     for path in overlays:
         if not path.is_file():
@@ -108,12 +118,21 @@ def main(argv=None) -> int:
     from surfsph.sph import forces as working
     from surfsph.sph import solver as solver_module
 
-    try:
-        case = case_config(load_config([ROOT / "config" / "config.yaml", *overlays]), args.case)
-    except ConfigError as exc:
-        raise SystemExit(f"bench_revisions: {exc}") from None
+    if not args.dambreak:
+        try:
+            case = case_config(load_config([ROOT / "config" / "config.yaml", *overlays]), args.case)
+        except ConfigError as exc:
+            raise SystemExit(f"bench_revisions: {exc}") from None
     old, sha = revision_kernels(args.against)
-    sim = build_scene(case, args.dx, sample_interval_s=None).simulation
+    if args.dambreak:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from bench_solver import _physics, build_dambreak
+
+        sim = build_dambreak(3, args.dambreak, _physics(args.physics, args.walls, "prepass"))
+        label = f"dambreak3d_{args.dambreak}_{args.physics}_{args.walls}"
+    else:
+        sim = build_scene(case, args.dx, sample_interval_s=None).simulation
+        label = args.case
     for _ in range(args.steps):
         sim.begin_step()
         sim.advance(1e9)
@@ -154,7 +173,7 @@ def main(argv=None) -> int:
     for (version, kind), t in times.items():
         median = statistics.median(t)
         print(json.dumps({
-            "case": args.case, "dx_m": args.dx, "n_fluid": sim.n_fluid, "threads": args.threads,
+            "case": label, "dx_m": sim.settings.particle_spacing_m, "n_fluid": sim.n_fluid, "threads": args.threads,
             "version": version, "revision": sha, "working_tree": working_tree, "walls": kind, "rounds": args.rounds,
             "passes_per_round": args.passes, "pass_s": [round(v, 4) for v in t],
             "best_pass_s": round(min(t), 4), "median_pass_s": round(median, 4),
@@ -165,7 +184,7 @@ def main(argv=None) -> int:
     for kind in kinds:
         new, ref = results["working tree", kind], results[revision_name, kind]
         print(json.dumps({
-            "case": args.case, "walls": kind, "revision": sha,
+            "case": label, "walls": kind, "revision": sha,
             "max_relative_difference": {
                 name: float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
                 for name, a, b in zip(("acceleration", "density_rate", "max_mu"), new, ref)},

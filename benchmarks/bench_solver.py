@@ -17,8 +17,9 @@ pre-integrated walls ("analytic").
 
 Every configuration runs in its own subprocess (its peak RSS is its own): build, warm up (Numba
 compiles on first use; cache=True afterwards), then for 1 and 2 threads (numba.set_num_threads)
-time ``steps`` full steps (begin_step + advance: two force evaluations with the predictor–corrector)
-and each phase on its own:
+time ``steps`` full steps (begin_step + advance: two force evaluations with the predictor–corrector),
+each thread count from the same saved state (so both time the same steps and rebuilds), and each
+phase on its own:
   neighbour_build   Simulation.rebuild (counting sort, reorder, Verlet lists), per step = 1/interval;
   forces            pack_state + interactions, split into fluid–fluid and fluid–boundary (the
                     interactions run once with the boundary lists emptied);
@@ -210,8 +211,24 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         sim.advance(t_end)
     lines = []
     per_thread = {}
-    for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+    # every thread count times the same steps from the same state: the state right after a rebuild
+    # goes to a file (not memory: the peak RSS below stays the simulation's), and the second thread
+    # count restores it (Simulation.restore rebuilds identically), so a dam break that speeds up
+    # (and rebuilds more often) is not timed later in its collapse on two threads than on one
+    import numpy as np
+    import tempfile
+
+    sim.rebuild()
+    snapshot_dir = tempfile.TemporaryDirectory(prefix="bench_state_")
+    snapshot_path = os.path.join(snapshot_dir.name, "state.npz")
+    np.savez(snapshot_path, **sim.state())
+    last_dt = sim._last_dt
+    for i_threads, threads in enumerate(sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)})):
         numba.set_num_threads(threads)
+        if i_threads:
+            with np.load(snapshot_path) as saved:
+                sim.restore({k: saved[k] for k in saved.files})
+            sim._last_dt = last_dt
         sim.begin_step()
         sim.advance(t_end)
         t0 = time.perf_counter()
@@ -282,6 +299,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         }
         per_thread[threads] = per_step
         lines.append(line)
+    snapshot_dir.cleanup()
     for line in lines:
         line["bytes_per_particle"] = round((peak_steps_mb - rss0) * 2**20 / n, 1)
         line["peak_rss_mb"] = round(peak_steps_mb, 1)

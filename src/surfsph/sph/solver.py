@@ -420,8 +420,12 @@ class Simulation:
             half=s.pair_symmetry)
         self.ff_blocks = neighbours.symmetric_blocks(self.ff_start, self.ff_index, PAIR_BLOCK_SIZE,
                                                      s.pair_symmetry)
-        self.fb_start, self.fb_index = neighbours.build_list(
-            self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape, radius, False)
+        if self.fixed_pos.shape[0]:
+            self.fb_start, self.fb_index = neighbours.build_list(
+                self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape, radius, False)
+        else:  # no boundary particles (analytic or mirror walls): the cell scan would find nothing
+            self.fb_start = np.zeros(self.n_fluid + 1, dtype=np.int64)
+            self.fb_index = np.zeros(0, dtype=np.int32)
         if self.moving_base.shape[0]:
             morder, mcs = sort_points(self.moving_pos, g)
             self.moving_base = np.ascontiguousarray(self.moving_base[morder])
