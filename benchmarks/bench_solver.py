@@ -42,7 +42,8 @@ ns_per_particle_step_in_reference_pairs (the step's cost in those units, compara
 bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid, over
 building the case and its whole steps, before the phase timings add the benchmark's own copies),
 neighbours_per_particle, phase_share (of one step), phase_ns_per_particle_step, and
-speedup_2_over_1_threads (same process, same state) on the 2-thread line.
+speedup_2_over_1_threads (the median over the rounds of the round's 1-thread step time over its
+2-thread one: same process, same steps) and its rounds on the 2-thread line.
 
 Run: PYTHONPATH=src python benchmarks/bench_solver.py [--quick] [--sizes 50000 200000 1000000]
      [--scenes 0.04] [--steps 4]            (full default set ≈ 15 min on 2 cores)
@@ -160,7 +161,7 @@ def _case_physics(case_name: str) -> dict:
 
 def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int,
            pair_symmetry: bool = True, record_precision: str = "float64",
-           smoothing_length_ratio: float | None = None) -> list[dict]:
+           smoothing_length_ratio: float | None = None, rounds: int = 3) -> list[dict]:
     """One job.  ``case``: "dambreak3d", "test3" or "scene:<case name>" (that case's physics; then
     ``variant``, ``walls`` and ``coupling`` are ignored and reported from the case)."""
     import numba
@@ -211,34 +212,50 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         sim.advance(t_end)
     lines = []
     per_thread = {}
-    # every thread count times the same steps from the same state: the state right after a rebuild
-    # goes to a file (not memory: the peak RSS below stays the simulation's), and the second thread
-    # count restores it (Simulation.restore rebuilds identically), so a dam break that speeds up
-    # (and rebuilds more often) is not timed later in its collapse on two threads than on one
-    import numpy as np
+    # every thread count times the same steps from the same state, in ``rounds`` alternating rounds
+    # (1, 2, 1, 2, ... threads; the median of each): the state right after a rebuild goes to a file
+    # (not memory: the peak RSS below stays the simulation's) and every block but the first restores
+    # it (Simulation.restore rebuilds identically).  A dam break speeds up and rebuilds more often as
+    # it collapses, and this VM's speed drifts from one minute to the next: timed one after the
+    # other, 2 threads would get later (costlier) steps and another minute's machine
+    import statistics
     import tempfile
+
+    import numpy as np
 
     sim.rebuild()
     snapshot_dir = tempfile.TemporaryDirectory(prefix="bench_state_")
-    snapshot_path = os.path.join(snapshot_dir.name, "state.npz")
-    np.savez(snapshot_path, **sim.state())
+    snapshot = {}
+    for key, value in sim.state().items():  # one .npy per array: written from the array, no copy in memory
+        snapshot[key] = os.path.join(snapshot_dir.name, f"{key}.npy")
+        with open(snapshot[key], "wb") as fh:
+            np.save(fh, value)
     last_dt = sim._last_dt
-    for i_threads, threads in enumerate(sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)})):
-        numba.set_num_threads(threads)
-        if i_threads:
-            with np.load(snapshot_path) as saved:
-                sim.restore({k: saved[k] for k in saved.files})
-            sim._last_dt = last_dt
-        sim.begin_step()
-        sim.advance(t_end)
-        t0 = time.perf_counter()
-        for _ in range(steps):
+    thread_counts = sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)})
+    step_times = {threads: [] for threads in thread_counts}
+    peak_steps_mb = None
+    for i_round in range(rounds):
+        for threads in thread_counts:
+            numba.set_num_threads(threads)
+            if i_round or threads != thread_counts[0]:
+                sampled = sim.next_sample_index  # the probe timings' samples stay counted (the sampler's order)
+                sim.restore({key: np.load(path, mmap_mode="r") for key, path in snapshot.items()})
+                sim._last_dt = last_dt
+                sim.next_sample_index = sampled
             sim.begin_step()
             sim.advance(t_end)
-        per_step = (time.perf_counter() - t0) / steps
-        if threads == 1:
-            # the simulation's own peak: before the phase timings below add the benchmark's copies
-            peak_steps_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                sim.begin_step()
+                sim.advance(t_end)
+            step_times[threads].append((time.perf_counter() - t0) / steps)
+            if peak_steps_mb is None:
+                # the simulation's own peak (one thread): before any restore or the phase timings
+                # below add the benchmark's copies
+                peak_steps_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    for threads in thread_counts:
+        numba.set_num_threads(threads)
+        per_step = statistics.median(step_times[threads])
         reps = max(2, steps // 2)
         lagged = s.sps_coupling == "lagged"
 
@@ -303,8 +320,14 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
     for line in lines:
         line["bytes_per_particle"] = round((peak_steps_mb - rss0) * 2**20 / n, 1)
         line["peak_rss_mb"] = round(peak_steps_mb, 1)
+        line["rounds"] = rounds
+        line["step_s_rounds"] = [round(v, 5) for v in step_times[line["threads"]]]
         if line["threads"] == 2 and 1 in per_thread:
-            line["speedup_2_over_1_threads"] = per_thread[1] / per_thread[2]
+            # each round's 1- and 2-thread blocks ran a minute apart on the same steps: the median of
+            # the rounds' ratios (a paired comparison) is the figure
+            ratios = [a / b for a, b in zip(step_times[1], step_times[2])]
+            line["speedup_2_over_1_threads"] = statistics.median(ratios)
+            line["speedup_2_over_1_threads_rounds"] = [round(v, 3) for v in ratios]
     return lines
 
 
@@ -315,7 +338,9 @@ def main():
                     help="dam-break fluid particle counts (default: 50000 200000 1000000)")
     ap.add_argument("--scenes", nargs="*", type=float, default=[0.04],
                     help="test-3 scene particle spacings in m (default: 0.04; 0.02 is 2.5 M particles)")
-    ap.add_argument("--steps", type=int, default=4, help="timed steps per thread count (default 4)")
+    ap.add_argument("--steps", type=int, default=4, help="timed steps per thread count and round (default 4)")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="alternating rounds of 1 and 2 threads, each from the same saved state (default 3)")
     ap.add_argument("--large-variants", nargs="*", default=["av:particles", "sps:analytic"],
                     help="variants run at sizes above 500 000 and on scenes finer than 0.03 m "
                          "(physics:walls; default av:particles sps:analytic) — the others only below")
@@ -333,14 +358,16 @@ def main():
                          "config/options_3d.yaml for test3_mirror_sps5), merged as surfsph --config merges them")
     ap.add_argument("--smoothing-length-ratios", nargs="*", type=float, default=[],
                     help="h/dx for the --scene-cases jobs, one job per value (default: the case's own)")
-    ap.add_argument("--worker", nargs=9, help=argparse.SUPPRESS)
+    ap.add_argument("--worker", nargs=10, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        case, size, variant, walls, coupling, steps, symmetry, precision, ratio = args.worker
+        case, size, variant, walls, coupling, steps, symmetry, precision, ratio, rounds = args.worker
         for line in worker(case, float(size), variant, walls, coupling, int(steps), symmetry == "on", precision,
-                           None if ratio == "-" else float(ratio)):
+                           None if ratio == "-" else float(ratio), int(rounds)):
             print(json.dumps(line))
         return
+    if args.steps < 1 or args.rounds < 1:
+        ap.error(f"--steps {args.steps} / --rounds {args.rounds}: both must be at least 1")
     from surfsph.config import ConfigError, case_config, load_config, validate_config
 
     os.environ[OVERLAYS_ENV] = os.pathsep.join(str(Path(p).resolve()) for p in args.case_config)
@@ -370,7 +397,8 @@ def main():
     for case, size, variant, walls, coupling, ratio, symmetry, precision in jobs:
         steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
         proc = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
-                               str(steps), symmetry, precision, ratio], capture_output=True, text=True, env=env)
+                               str(steps), symmetry, precision, ratio, str(args.rounds)], capture_output=True,
+                              text=True, env=env)
         if proc.returncode:
             failed += 1
             print(json.dumps({"case": case, "size": size, "physics": variant, "walls": walls,

@@ -25,6 +25,17 @@ def test_readme_benchmark_table_is_the_rendered_jsonl():
         "README table out of date: python benchmarks/bench_table.py " + " ".join(FILES)
 
 
+def test_readme_same_state_table_is_the_rendered_jsonl():
+    """The twenty-fourth session's table (both thread counts on the same steps) is the rendering of
+    its file, and its 2-thread lines carry the rounds the median comes from."""
+    path = "docs/bench_solver_2026-12-21_same_state_rounds.jsonl"
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_table.py"), path], cwd=ROOT,
+                         capture_output=True, text=True, check=True)
+    assert out.stdout in (ROOT / "README.md").read_text(), "README table out of date: bench_table.py " + path
+    lines = [json.loads(line) for line in (ROOT / path).read_text().splitlines() if '"threads": 2' in line]
+    assert lines and all(len(d["speedup_2_over_1_threads_rounds"]) == d["rounds"] == 3 for d in lines)
+
+
 def test_bench_table_refuses_no_arguments():
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_table.py")], capture_output=True,
                          text=True)
@@ -43,6 +54,8 @@ def test_bench_solver_refuses_an_unknown_case_or_overlay_in_one_line(tmp_path):
     missing = subprocess.run([*bench, "--scene-cases", "test3_mirror_sps5", "--case-config", "nosuch.yaml"],
                              capture_output=True, text=True, env=env, cwd=tmp_path)
     assert missing.returncode == 2 and "nosuch.yaml does not exist" in missing.stderr and not missing.stdout
+    no_rounds = subprocess.run([*bench, "--rounds", "0"], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert no_rounds.returncode == 2 and "--rounds 0" in no_rounds.stderr and not no_rounds.stdout
 
 
 def test_wave_damping_records_an_unstable_variant_and_runs_the_rest():
@@ -144,3 +157,20 @@ def test_bench_revisions_refuses_an_unknown_revision_or_overlay_in_one_line(tmp_
     assert unknown.returncode != 0 and not unknown.stdout
     assert len(message) == 1 and message[0].startswith("bench_revisions: git rev-parse") and \
         "no-such-revision-here" in message[0]
+
+
+def test_bench_solver_times_both_thread_counts_on_the_same_steps():
+    """bench_solver.py's worker times 1 and 2 threads in alternating rounds, each from the same saved
+    state: every block advances the same steps, so the last step's dt (which depends on the state
+    only: sums are independent of the thread count) is identical on both lines, and each line
+    carries its rounds."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"), NUMBA_NUM_THREADS="2")
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_solver.py"), "--worker", "dambreak3d",
+                          "3000", "av", "analytic", "prepass", "3", "on", "float64", "-", "2"],
+                         capture_output=True, text=True, env=env, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
+    assert [d["threads"] for d in lines] == [1, 2]
+    assert all(d["rounds"] == 2 and len(d["step_s_rounds"]) == 2 for d in lines)
+    assert lines[0]["dt_s"] == lines[1]["dt_s"]
+    assert len(lines[1]["speedup_2_over_1_threads_rounds"]) == 2
