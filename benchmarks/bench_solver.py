@@ -43,7 +43,9 @@ bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid, over
 building the case and its whole steps, before the phase timings add the benchmark's own copies),
 neighbours_per_particle, phase_share (of one step), phase_ns_per_particle_step, and
 speedup_2_over_1_threads (the median over the rounds of the round's 1-thread step time over its
-2-thread one: same process, same steps) and its rounds on the 2-thread line.
+2-thread one: same process, same steps) and its rounds on the 2-thread line; rounds,
+step_s_rounds and block_end_step_and_time_s (each timed block's last step and simulated time: the
+same for every block) on every line.
 
 Run: PYTHONPATH=src python benchmarks/bench_solver.py [--quick] [--sizes 50000 200000 1000000]
      [--scenes 0.04] [--steps 4]            (full default set ≈ 15 min on 2 cores)
@@ -233,6 +235,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
     last_dt = sim._last_dt
     thread_counts = sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)})
     step_times = {threads: [] for threads in thread_counts}
+    block_end = {threads: [] for threads in thread_counts}  # (step, simulated time) each block ended at
     peak_steps_mb = None
     for i_round in range(rounds):
         for threads in thread_counts:
@@ -249,6 +252,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
                 sim.begin_step()
                 sim.advance(t_end)
             step_times[threads].append((time.perf_counter() - t0) / steps)
+            block_end[threads].append([sim.step, sim.time_s])
             if peak_steps_mb is None:
                 # the simulation's own peak (one thread): before any restore or the phase timings
                 # below add the benchmark's copies
@@ -322,6 +326,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         line["peak_rss_mb"] = round(peak_steps_mb, 1)
         line["rounds"] = rounds
         line["step_s_rounds"] = [round(v, 5) for v in step_times[line["threads"]]]
+        line["block_end_step_and_time_s"] = block_end[line["threads"]]
         if line["threads"] == 2 and 1 in per_thread:
             # each round's 1- and 2-thread blocks ran a minute apart on the same steps: the median of
             # the rounds' ratios (a paired comparison) is the figure

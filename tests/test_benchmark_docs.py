@@ -161,9 +161,9 @@ def test_bench_revisions_refuses_an_unknown_revision_or_overlay_in_one_line(tmp_
 
 def test_bench_solver_times_both_thread_counts_on_the_same_steps():
     """bench_solver.py's worker times 1 and 2 threads in alternating rounds, each from the same saved
-    state: every block advances the same steps, so the last step's dt (which depends on the state
-    only: sums are independent of the thread count) is identical on both lines, and each line
-    carries its rounds."""
+    state: every block advances the same steps from the same state, so every block of either line
+    ends on the same step and the same simulated time to the bit (sums, and so dt, are independent
+    of the thread count); timed one after the other they would end later and later."""
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"), NUMBA_NUM_THREADS="2")
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_solver.py"), "--worker", "dambreak3d",
                           "3000", "av", "analytic", "prepass", "3", "on", "float64", "-", "2"],
@@ -172,5 +172,6 @@ def test_bench_solver_times_both_thread_counts_on_the_same_steps():
     lines = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
     assert [d["threads"] for d in lines] == [1, 2]
     assert all(d["rounds"] == 2 and len(d["step_s_rounds"]) == 2 for d in lines)
-    assert lines[0]["dt_s"] == lines[1]["dt_s"]
+    ends = [tuple(end) for d in lines for end in d["block_end_step_and_time_s"]]
+    assert len(ends) == 4 and len(set(ends)) == 1 and ends[0][0] > 0
     assert len(lines[1]["speedup_2_over_1_threads_rounds"]) == 2
