@@ -111,6 +111,50 @@ def test_results_independent_of_thread_count(physics, make_dambreak):
         assert np.array_equal(a, b)
 
 
+def _resident_mb(field: str) -> float:
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) / 1024.0
+    raise KeyError(field)
+
+
+def test_rebuild_holds_little_memory_beyond_the_steady_arrays(physics, make_dambreak):
+    """A rebuild (sort by cell, reorder, Verlet lists; solver.Simulation.rebuild) needs, beyond the
+    arrays the run holds anyway, the sort's cell index and order (8 + 8 B per particle), the cell
+    starts and the list build's chunk buffer (n/16 points × 96 × 4 B = 24 B per particle below
+    131 072 points), which it takes while the old lists are freed: its high-water mark stays within
+    48 B per particle of the resident set before it (3D, 48 000 particles, SPS on: τ is 48 B per
+    particle).  Measured with the kernel's peak-RSS reset (/proc/self/clear_refs, Linux).  The
+    reorder once gathered through ``np.take(..., out=)`` in its default mode, which buffers ``out``
+    (a whole copy of τ at once: 56 B per particle with the order), and the chunk buffer was 3 MB
+    whatever the size (62 B per particle at 50 000)."""
+    import os
+
+    if not os.path.exists("/proc/self/clear_refs"):
+        pytest.skip("needs Linux /proc/self/clear_refs")
+    physics["boundary_model"] = "analytic"
+    sim = make_dambreak(physics, a_over_dx=20, dim=3, width_a=3.0)
+    assert sim.settings.sps_enabled and sim.tau.shape[0] == sim.n_fluid
+    for _ in range(3):  # every work array written (resident) before measuring
+        sim.begin_step()
+        sim.advance(1e9)
+    # relabel the particles in reverse (the same physical state) so that the rebuild must reorder
+    # every per-particle array, as one does after particles have crossed cells
+    for name in ("pos", "vel", "rho", "mass", "ids", "vel_prev", "rho_prev", "tau", "nu_t"):
+        arr = getattr(sim, name)
+        if arr is not None and arr.shape[0] == sim.n_fluid:
+            setattr(sim, name, np.ascontiguousarray(arr[::-1]))
+    before_mb = _resident_mb("VmRSS")
+    with open("/proc/self/clear_refs", "w") as fh:
+        fh.write("5")
+    sim.rebuild()
+    extra_b = (_resident_mb("VmHWM") - before_mb) * 2**20 / sim.n_fluid
+    assert np.array_equal(np.sort(sim.ids), np.arange(sim.n_fluid)) and not np.array_equal(
+        sim.ids, np.arange(sim.n_fluid)[::-1])  # it did reorder
+    assert extra_b < 48.0, f"a rebuild took {extra_b:.1f} B per particle beyond the steady arrays"
+
+
 def test_sps_strain_of_linear_shear(physics):
     """SPS pass (methods.md §5): for an interior particle in a uniform shear u = γ̇ z on a lattice the
     SPH velocity gradient is γ̇ within the lattice's second-moment error (measured 3 %), so ν_t ≈ (Cs dx)² γ̇."""

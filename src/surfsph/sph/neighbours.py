@@ -104,8 +104,9 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     ``same_set``: points and others are the same array (self excluded); with ``half`` as well, each
     pair is listed once, under its lower index (b > a, for pair-symmetric kernels).  Returns (start, index):
     start (n + 1,) int64, index (start[n],) int32.  One scan of the cells per point: points are
-    taken in chunks (8 192 by default), each chunk's lists written to a fixed-width buffer in parallel and
-    then compacted in order (a chunk whose largest list overflows the buffer is redone wider).
+    taken in chunks (8 192 by default, n/16 for smaller sets, at least 1 024), each chunk's lists
+    written to a fixed-width buffer in parallel and then compacted in order (a chunk whose largest
+    list overflows the buffer is redone wider).
     """
     n = points.shape[0]
     dim = others.shape[1]
@@ -120,7 +121,10 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     start = np.zeros(n + 1, dtype=np.int64)
     index = np.zeros(0, dtype=np.int32)
     total = 0
-    chunk = min(chunk, max(n, 1))
+    # a sixteenth of the points per chunk below 131 072 points (at least 1 024): the chunk buffer
+    # (3 MB at 8 192 points in 3D) was a rebuild's largest transient in small cases (62 B per
+    # particle at 50 000)
+    chunk = min(chunk, max(n // 16, 1024), max(n, 1))
     buffer = np.empty((chunk, capacity), dtype=np.int32)
     counts = np.empty(chunk, dtype=np.int64)
     for first in range(0, n, chunk):

@@ -409,12 +409,17 @@ class Simulation:
                     continue
                 if arr.dtype.itemsize == 8 and arr.nbytes <= scratch.size and arr.flags.c_contiguous:
                     gathered = scratch[:arr.nbytes].view(arr.dtype).reshape(arr.shape)
-                    np.take(arr, order, axis=0, out=gathered)
+                    # mode "clip": the default "raise" buffers out (a whole copy of the array); order is a
+                    # permutation, so no index is out of range
+                    np.take(arr, order, axis=0, out=gathered, mode="clip")
                     arr[...] = gathered
                 else:
                     setattr(self, name, np.ascontiguousarray(arr[order]))
+        del order
         radius = s.support_radius_m + s.neighbour_skin_m
-        self.ff_index = self.fb_index = self.mb_index = None  # free the old lists before building new ones
+        # free the old lists, starts included, before building new ones (the rebuild's peak memory)
+        self.ff_index = self.fb_index = self.mb_index = None
+        self.ff_start = self.fb_start = self.mb_start = None
         self.ff_start, self.ff_index = neighbours.build_list(
             self.pos, self.pos, self.cell_start, g.origin_m, g.cell_size_m, g.shape, radius, True,
             half=s.pair_symmetry)
