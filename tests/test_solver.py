@@ -125,10 +125,10 @@ def test_rebuild_holds_little_memory_beyond_the_steady_arrays(physics, make_damb
     starts and the list build's chunk buffer (n/16 points × 96 × 4 B = 24 B per particle below
     131 072 points), which it takes while the old lists are freed: its high-water mark stays within
     48 B per particle of the resident set before it (3D, 48 000 particles, SPS on: τ is 48 B per
-    particle).  Measured with the kernel's peak-RSS reset (/proc/self/clear_refs, Linux).  The
-    reorder once gathered through ``np.take(..., out=)`` in its default mode, which buffers ``out``
-    (a whole copy of τ at once: 56 B per particle with the order), and the chunk buffer was 3 MB
-    whatever the size (62 B per particle at 50 000)."""
+    particle).  Measured with the kernel's peak-RSS reset (/proc/self/clear_refs, Linux): 24–35 B
+    per particle in five runs.  The reorder once gathered through ``np.take(..., out=)`` in its default mode, which
+    buffers ``out`` (a whole copy of τ at once; measured 54 B per particle), and the chunk buffer
+    was 3 MB whatever the size (measured 69 B per particle)."""
     import os
 
     if not os.path.exists("/proc/self/clear_refs"):
