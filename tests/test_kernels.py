@@ -261,8 +261,9 @@ def test_neighbour_list_vs_brute_force(dim, same):
     if same:
         pts = others_sorted
     hit = _brute_pairs(pts, others_sorted, radius, same)
-    # default chunking; and many small chunks with a buffer too narrow for most lists (the widening path)
-    for capacity, chunk in ((None, 65536), (2, 97)):
+    # default chunking; many small chunks with a buffer too narrow for most lists (the widening path);
+    # and a buffer exactly as wide as the longest list (no widening: the full rows keep their last entry)
+    for capacity, chunk in ((None, 65536), (2, 97), (int(hit.sum(1).max()), 97)):
         start, index = neighbours.build_list(pts, others_sorted, start_c, grid.origin_m, grid.cell_size_m,
                                              grid.shape, radius, same, capacity=capacity, chunk=chunk)
         assert start[-1] == hit.sum()
@@ -270,6 +271,44 @@ def test_neighbour_list_vs_brute_force(dim, same):
             listed = index[start[a]:start[a + 1]]
             assert len(set(listed.tolist())) == listed.size
             assert set(listed.tolist()) == set(np.flatnonzero(hit[a]).tolist())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("half", [False, True])
+def test_neighbour_list_outside_the_grid_and_on_the_radius(dim, half):
+    """The list is exact at the scan's edges: points beyond the grid (clamped into its edge cells),
+    cells wider than the radius, and a lattice whose pairs lie exactly on the radius (excluded:
+    d² < radius² is strict) or a hair inside it (listed).  The lattice spacing is
+    a power of two, so its squared distances are exact whatever the order of the sum."""
+    rng = np.random.default_rng(60 + dim + 2 * half)
+    spacing = 2.0**-6
+    cells_across = np.array([32, 16, 10][:dim]) if dim == 2 else np.array([16, 12, 8])
+    upper = cells_across * spacing
+    radius = 3 * spacing
+    lattice = np.stack(np.meshgrid(*[np.arange(-4, n + 4) * spacing for n in cells_across], indexing="ij"),
+                       -1).reshape(-1, dim)
+    scattered = rng.uniform(-2 * radius, upper + 2 * radius, (2000, dim))
+    for cell_side in (radius, 1.7 * radius):
+        grid = cells.CellGrid.covering(np.zeros(dim), upper, cell_side)
+        lattice_pairs = []
+        for radius_listed in (radius, radius * (1 + 1e-12)):
+            for name, pts in (("lattice", lattice), ("scattered", scattered)):
+                order, start_c = cells.sort_points(pts, grid)
+                pts = np.ascontiguousarray(pts[order])
+                start, index = neighbours.build_list(pts, pts, start_c, grid.origin_m, grid.cell_size_m,
+                                                     grid.shape, radius_listed, True, half=half)
+                listed_pairs = 0
+                for first in range(0, pts.shape[0], 500):  # brute force in slices of 500 points
+                    d2 = ((pts[first:first + 500, None, :] - pts[None, :, :]) ** 2).sum(-1)
+                    for a in range(first, min(first + 500, pts.shape[0])):
+                        near = np.flatnonzero(d2[a - first] < radius_listed**2)
+                        near = near[near > a] if half else near[near != a]
+                        np.testing.assert_array_equal(index[start[a]:start[a + 1]], near)  # both ascending
+                        listed_pairs += near.size
+                assert start[-1] == listed_pairs
+                if name == "lattice":
+                    lattice_pairs.append(listed_pairs)
+        assert lattice_pairs[1] > lattice_pairs[0]  # the pairs exactly on the radius: out, then in
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -285,7 +324,7 @@ def test_half_list_and_blocks(dim):
     order, start_c = cells.sort_points(pts, grid)
     pts = np.ascontiguousarray(pts[order])
     hit = np.triu(_brute_pairs(pts, pts, radius, True))
-    for capacity, chunk in ((None, 65536), (2, 97)):
+    for capacity, chunk in ((None, 65536), (2, 97), (int(hit.sum(1).max()), 97)):
         start, index = neighbours.build_list(pts, pts, start_c, grid.origin_m, grid.cell_size_m, grid.shape,
                                              radius, True, capacity=capacity, chunk=chunk, half=True)
         assert start[-1] == hit.sum()
