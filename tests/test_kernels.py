@@ -352,3 +352,28 @@ def test_max_displacement():
     assert neighbours.max_displacement(a[:0], a[:0]) == 0.0
     a2 = rng.normal(size=(100, 2))
     assert neighbours.max_displacement(a2 + [0.3, 0.4], a2) == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("n", [0, 1, 63, 64, 65, 5000])
+@pytest.mark.parametrize("dim", [2, 3])
+def test_max_reductions_match_numpy(n, dim):
+    """The sliced max reductions (max speed, max |f|, the rebuild guard's displacement) equal numpy's
+    max over the rows, to the bit, fewer rows than slices included; a NaN anywhere is the answer."""
+    from surfsph.sph import forces, integrate
+
+    rng = np.random.default_rng(n + dim)
+    rows = rng.normal(size=(n, dim))
+    reference = (rows + rng.normal(scale=1e-3, size=rows.shape)).astype(np.float32)
+    norms2 = (rows**2).sum(1)
+    assert integrate.max_row_norm_squared(rows) == (norms2.max() if n else 0.0)
+    assert integrate.max_speed(rows) == forces.max_row_norm(rows) == (math.sqrt(norms2.max()) if n else 0.0)
+    d = rows - reference
+    # the scan's order of the sum: x, z, then y
+    dist2 = d[:, 0] ** 2 + d[:, -1] ** 2 + (d[:, 1] ** 2 if dim == 3 else 0.0)
+    assert integrate.max_row_distance_squared(rows, reference) == (dist2.max() if n else 0.0)
+    assert neighbours.max_displacement(rows, reference) == (math.sqrt(dist2.max()) if n else 0.0)
+    for where in {0, n // 2, n - 1} if n else ():
+        with_nan = rows.copy()
+        with_nan[where, dim - 1] = np.nan
+        assert math.isnan(integrate.max_speed(with_nan))
+        assert math.isnan(neighbours.max_displacement(with_nan, reference))

@@ -21,6 +21,7 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from .integrate import _bed_facet  # (correction.py and shifting.py import it from here too)
+from .integrate import max_row_norm_squared
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
 from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, pair_walls, wall_candidates
 
@@ -952,21 +953,9 @@ def shepard_filter(positions, densities, masses, nbr_start, nbr_index, block_sta
     np.divide(numerator, denominator, out=out_densities)
 
 
-@njit(cache=True, parallel=True)
-def _row_norms(arr):
-    n, dim = arr.shape
-    out = np.empty(n)
-    for i in prange(n):
-        s = 0.0
-        for k in range(dim):
-            s += arr[i, k] * arr[i, k]
-        out[i] = math.sqrt(s)
-    return out
-
-
 def max_row_norm(arr) -> float:
-    """max_i |arr_i| over the rows (0 for no rows)."""
-    return float(_row_norms(arr).max()) if arr.shape[0] else 0.0
+    """max_i |arr_i| over the rows (0 for no rows; integrate.max_row_norm_squared)."""
+    return math.sqrt(max_row_norm_squared(arr))
 
 
 def time_step(acceleration, max_mu, densities, eddy_viscosity, smoothing_length, reference_density,

@@ -158,13 +158,60 @@ def check_particles(pos, vel, rho, rho_min, rho_max, box_lower, box_upper, plane
     return bad
 
 
+#: slices of the parallel max reductions below: each slice's maximum goes to a 64-entry array, so a
+#: call allocates no per-particle temporary (with the solver's fixed 128 KiB mmap threshold every
+#: such temporary is fresh pages, faulted in on every call: three of them per step cost the 0.04 m
+#: scene more than its failure checks)
+_REDUCTION_SLICES = 64
+
+
+@njit(cache=True, inline="always")
+def _max_keeping_nan(largest, value):
+    """max(largest, value), a NaN sticking once seen (as numpy's max)."""
+    return value if (value > largest or math.isnan(value)) else largest
+
+
 @njit(cache=True, parallel=True)
-def max_speed(vel):
-    n, dim = vel.shape
-    out = np.zeros(n)
-    for i in prange(n):
-        s = 0.0
-        for k in range(dim):
-            s += vel[i, k] * vel[i, k]
-        out[i] = s
-    return math.sqrt(out.max()) if n else 0.0
+def max_row_norm_squared(rows):
+    """max_i |rows_i|² over the rows of an (n, d) array (0 for none; NaN if any row has a NaN)."""
+    n, dim = rows.shape
+    slice_max = np.zeros(_REDUCTION_SLICES)
+    for part in prange(_REDUCTION_SLICES):
+        largest = 0.0
+        for i in range(part * n // _REDUCTION_SLICES, (part + 1) * n // _REDUCTION_SLICES):
+            s = 0.0
+            for k in range(dim):
+                s += rows[i, k] * rows[i, k]
+            largest = _max_keeping_nan(largest, s)
+        slice_max[part] = largest
+    largest = 0.0
+    for part in range(_REDUCTION_SLICES):
+        largest = _max_keeping_nan(largest, slice_max[part])
+    return largest
+
+
+@njit(cache=True, parallel=True)
+def max_row_distance_squared(rows, reference_rows):
+    """max_i |rows_i − reference_rows_i|² (the same reduction; reference_rows of any float dtype)."""
+    n, dim = rows.shape
+    slice_max = np.zeros(_REDUCTION_SLICES)
+    for part in prange(_REDUCTION_SLICES):
+        largest = 0.0
+        for i in range(part * n // _REDUCTION_SLICES, (part + 1) * n // _REDUCTION_SLICES):
+            dx = rows[i, 0] - reference_rows[i, 0]
+            dz = rows[i, dim - 1] - reference_rows[i, dim - 1]
+            s = dx * dx + dz * dz  # x, z, then y: the neighbour scan's order of the sum
+            if dim == 3:
+                dy = rows[i, 1] - reference_rows[i, 1]
+                s += dy * dy
+            largest = _max_keeping_nan(largest, s)
+        slice_max[part] = largest
+    largest = 0.0
+    for part in range(_REDUCTION_SLICES):
+        largest = _max_keeping_nan(largest, slice_max[part])
+    return largest
+
+
+def max_speed(vel) -> float:
+    """max_i |v_i| [m/s] (0 for no particles)."""
+    return math.sqrt(max_row_norm_squared(vel))

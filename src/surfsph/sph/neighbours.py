@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit, prange
 
 from .cells import linear_cell_index
+from .integrate import max_row_distance_squared
 
 
 @njit(cache=True, inline="always")
@@ -189,12 +190,6 @@ def symmetric_blocks(start, index, min_block_size, half):
     return np.asarray(out, dtype=np.int64)
 
 
-@njit(cache=True, parallel=True)
-def max_displacement(positions, reference_positions):
-    """max_a |x_a − x_a(rebuild)|, for the early-rebuild guard."""
-    n, dim = positions.shape
-    out = np.zeros(n)
-    for i in prange(n):
-        d2 = _distance2(positions[i], reference_positions[i], dim)
-        out[i] = d2
-    return np.sqrt(out.max()) if n > 0 else 0.0
+def max_displacement(positions, reference_positions) -> float:
+    """max_a |x_a − x_a(rebuild)|, for the early-rebuild guard (integrate.max_row_distance_squared)."""
+    return math.sqrt(max_row_distance_squared(positions, reference_positions))
