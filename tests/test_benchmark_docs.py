@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 FILES = ["docs/bench_solver_2026-12-13_round_robin.jsonl", "docs/bench_solver_2026-12-13_dx0.02.jsonl",
          "docs/bench_solver_2026-12-13_3M.jsonl", "docs/bench_solver_2026-12-18_test3_mirror.jsonl"]
@@ -25,10 +27,11 @@ def test_readme_benchmark_table_is_the_rendered_jsonl():
         "README table out of date: python benchmarks/bench_table.py " + " ".join(FILES)
 
 
-def test_readme_same_state_table_is_the_rendered_jsonl():
-    """The twenty-fourth session's table (both thread counts on the same steps) is the rendering of
-    its file, and its 2-thread lines carry the rounds the median comes from."""
-    path = "docs/bench_solver_2026-12-21_same_state_rounds.jsonl"
+@pytest.mark.parametrize("path", ["docs/bench_solver_2026-12-21_same_state_rounds.jsonl",
+                                  "docs/bench_solver_2026-12-21_branchless_scan.jsonl"])
+def test_readme_same_state_table_is_the_rendered_jsonl(path):
+    """The twenty-fourth and twenty-fifth sessions' tables (both thread counts on the same steps) are
+    the renderings of their files, and their 2-thread lines carry the rounds the median comes from."""
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_table.py"), path], cwd=ROOT,
                          capture_output=True, text=True, check=True)
     assert out.stdout in (ROOT / "README.md").read_text(), "README table out of date: bench_table.py " + path
