@@ -172,16 +172,24 @@ def _max_keeping_nan(largest, value):
 
 
 @njit(cache=True, parallel=True)
-def max_row_norm_squared(rows):
-    """max_i |rows_i|² over the rows of an (n, d) array (0 for none; NaN if any row has a NaN)."""
+def _max_row_square(rows, reference_rows, subtract):
+    """max_i |rows_i|², or with ``subtract`` max_i |rows_i − reference_rows_i|², over 64 slices."""
     n, dim = rows.shape
     slice_max = np.zeros(_REDUCTION_SLICES)
     for part in prange(_REDUCTION_SLICES):
         largest = 0.0
         for i in range(part * n // _REDUCTION_SLICES, (part + 1) * n // _REDUCTION_SLICES):
             s = 0.0
-            for k in range(dim):
-                s += rows[i, k] * rows[i, k]
+            if subtract:
+                dx = rows[i, 0] - reference_rows[i, 0]
+                dz = rows[i, dim - 1] - reference_rows[i, dim - 1]
+                s = dx * dx + dz * dz  # x, z, then y: the neighbour scan's order of the sum
+                if dim == 3:
+                    dy = rows[i, 1] - reference_rows[i, 1]
+                    s += dy * dy
+            else:
+                for k in range(dim):
+                    s += rows[i, k] * rows[i, k]
             largest = _max_keeping_nan(largest, s)
         slice_max[part] = largest
     largest = 0.0
@@ -190,26 +198,14 @@ def max_row_norm_squared(rows):
     return largest
 
 
-@njit(cache=True, parallel=True)
-def max_row_distance_squared(rows, reference_rows):
+def max_row_norm_squared(rows) -> float:
+    """max_i |rows_i|² over the rows of an (n, d) array (0 for none; NaN if any row has a NaN)."""
+    return _max_row_square(rows, rows, False)
+
+
+def max_row_distance_squared(rows, reference_rows) -> float:
     """max_i |rows_i − reference_rows_i|² (the same reduction; reference_rows of any float dtype)."""
-    n, dim = rows.shape
-    slice_max = np.zeros(_REDUCTION_SLICES)
-    for part in prange(_REDUCTION_SLICES):
-        largest = 0.0
-        for i in range(part * n // _REDUCTION_SLICES, (part + 1) * n // _REDUCTION_SLICES):
-            dx = rows[i, 0] - reference_rows[i, 0]
-            dz = rows[i, dim - 1] - reference_rows[i, dim - 1]
-            s = dx * dx + dz * dz  # x, z, then y: the neighbour scan's order of the sum
-            if dim == 3:
-                dy = rows[i, 1] - reference_rows[i, 1]
-                s += dy * dy
-            largest = _max_keeping_nan(largest, s)
-        slice_max[part] = largest
-    largest = 0.0
-    for part in range(_REDUCTION_SLICES):
-        largest = _max_keeping_nan(largest, slice_max[part])
-    return largest
+    return _max_row_square(rows, reference_rows, True)
 
 
 def max_speed(vel) -> float:
