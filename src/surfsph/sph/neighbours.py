@@ -21,17 +21,6 @@ from .cells import linear_cell_index
 from .integrate import max_row_distance_squared
 
 
-@njit(cache=True, inline="always")
-def _distance2(pa, pb, dim):
-    dx = pa[0] - pb[0]
-    dz = pa[dim - 1] - pb[dim - 1]
-    d2 = dx * dx + dz * dz
-    if dim == 3:
-        dy = pa[1] - pb[1]
-        d2 += dy * dy
-    return d2
-
-
 @njit(cache=True)
 def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
                 out, row, capacity):
