@@ -654,9 +654,11 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                       hydro_factor, reference_density, inv_gamma)
     pair_outputs = (acceleration, density_rate, strain_out)
     # the study's set (half list, SPS, no AV, no δ-SPH, float64 record) in 3D and in 2D runs a copy
-    # of the fluid pair loop with those switches constant, which the compiler strips from it; any other
-    # set runs the general copy (issue 7; benchmarks/bench_revisions.py, 0.04 m scene, README "Cost")
+    # of the fluid pair loop with those switches constant, which the compiler strips from it; so does
+    # the artificial-viscosity set without SPS (DualSPHysics' defaults, issue 3's benchmark) in 3D;
+    # any other set runs the general copy (issue 7; benchmarks/bench_revisions.py, README "Cost")
     lean = symmetric and use_sps and not use_av and not use_delta and not cell_relative
+    lean_av = symmetric and not use_sps and use_av and not use_delta and not cell_relative
     for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
         # the mirror images' scratch: a pair's walls, which of them are orthogonal, a's candidate planes
         wall = np.empty((MAX_PAIR_WALLS, 6))
@@ -721,6 +723,9 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                 elif lean and dim == 2:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
                                         2, True, True, gather_grad, False, False, False)
+                elif lean_av and dim == 3:
+                    sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
+                                        3, True, False, False, True, False, False)
                 else:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
                                         dim, symmetric, use_sps, gather_grad, use_av, use_delta, cell_relative)
