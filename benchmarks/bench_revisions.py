@@ -21,6 +21,11 @@ largest value (round-off: the sums' order may differ).
     PYTHONPATH=src python benchmarks/bench_revisions.py --against HEAD --case test3_mirror_sps5 \\
         --case-config config/options_3d.yaml --threads 2
 
+``--jitter F`` displaces every fluid particle by a uniform random offset of up to F dx in each
+direction (seeded) and rebuilds the lists before the timing: a state a few steps from the lattice
+repeats one neighbour pattern for every particle, so its branches are predictable as a breaking
+wave's are not (README "Cost", twenty-fifth session's neighbour scan).
+
 ``--dambreak N`` times bench_solver.py's 3D dam break of ≈ N particles instead (``--physics``
 av / sps and ``--walls`` particles / analytic as there, the SPS as a pre-pass; the force pass
 only, so the SPS pre-pass is not timed).
@@ -91,6 +96,8 @@ def main(argv=None) -> int:
                     help="configuration overlay after config/config.yaml (repeatable)")
     ap.add_argument("--dx", type=float, default=0.04, help="particle spacing [m]")
     ap.add_argument("--steps", type=int, default=3, help="steps advanced before timing")
+    ap.add_argument("--jitter", type=float, default=0.0, metavar="F",
+                    help="random displacement of up to F dx per direction before the timing (0 = none, at most 0.5)")
     ap.add_argument("--rounds", type=int, default=6)
     ap.add_argument("--passes", type=int, default=3, help="force passes per variant per round")
     ap.add_argument("--threads", type=int, default=2)
@@ -101,6 +108,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.rounds < 1 or args.passes < 1 or args.threads < 1 or args.steps < 0 or args.dx <= 0:
         ap.error("--rounds, --passes and --threads must be >= 1, --steps >= 0 and --dx > 0")
+    if not 0.0 <= args.jitter <= 0.5:
+        ap.error(f"--jitter {args.jitter}: allowed 0 to 0.5 (a fraction of dx)")
     if args.dambreak < 0 or 0 < args.dambreak < 100:
         ap.error(f"--dambreak {args.dambreak}: allowed 0 (off) or at least 100 particles")
     overlays = [Path(p) for p in args.case_config]
@@ -136,6 +145,10 @@ def main(argv=None) -> int:
     for _ in range(args.steps):
         sim.begin_step()
         sim.advance(1e9)
+    if args.jitter:
+        rng = np.random.default_rng(2026)
+        sim.pos += rng.uniform(-args.jitter, args.jitter, sim.pos.shape) * sim.settings.particle_spacing_m
+        sim.rebuild()
     pos, vel, rho = sim.pos, sim.vel, sim.rho
     kinds = {"all walls": {}}
     if sim.settings.wall_images == "mirror":
@@ -174,6 +187,7 @@ def main(argv=None) -> int:
         median = statistics.median(t)
         print(json.dumps({
             "case": label, "dx_m": sim.settings.particle_spacing_m, "n_fluid": sim.n_fluid, "threads": args.threads,
+            "jitter_dx": args.jitter,
             "version": version, "revision": sha, "working_tree": working_tree, "walls": kind, "rounds": args.rounds,
             "passes_per_round": args.passes, "pass_s": [round(v, 4) for v in t],
             "best_pass_s": round(min(t), 4), "median_pass_s": round(median, 4),

@@ -314,3 +314,37 @@ def test_single_precision_record_keeps_double_precision_results(physics, dim, va
         assert scale > 0.0, key
         np.testing.assert_allclose(single[key], values, rtol=0.0, atol=6e-5 * scale, err_msg=key)
     assert not np.array_equal(single["acc"], ref["acc"])  # the float32 path really ran
+
+
+@pytest.mark.parametrize("variant", ["sps", "av"])
+def test_a_pair_in_the_neighbour_skin_adds_nothing(physics, variant):
+    """Two fluid particles closing at 1 m/s, 2.05h apart: inside the Verlet list's radius (2h plus
+    the 0.2h skin), outside the kernel's support.  Their pair must add nothing — dv/dt is gravity
+    alone, dρ/dt and max μ are exactly 0 — in the lean copies of the pair loop (half list; the AV
+    copy weights such pairs by zero instead of skipping them, forces._fluid_pairs ``masked``).  At
+    1.95h, inside the support, the same pair must act (the test's own check that it can fail)."""
+    physics = dict(physics, boundary_model="analytic", pair_symmetry=True)
+    physics["sps"] = dict(physics["sps"])
+    if variant == "av":
+        physics["sps"]["enabled"] = False
+        physics["artificial_viscosity_alpha"] = 0.05
+    s = SolverSettings.from_config(physics, 3, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+    h = s.smoothing_length_m
+    assert s.neighbour_skin_m > 0.1 * h
+    for separation, acts in ((2.05 * h, False), (1.95 * h, True)):
+        pos = np.array([[0.1, 0.1, 0.1], [0.1 + separation, 0.1, 0.1]])
+        vel = np.array([[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]])
+        rho = np.full(2, 1000.0)
+        sim = Simulation(s, pos, vel, rho, rho * DX**3, np.zeros((0, 3)), [0.0] * 3, [0.4] * 3,
+                         walls=Walls(planes=np.zeros((0, 6))))
+        sim.rebuild()
+        assert sim.ff_start[-1] == 1  # the pair is in the half list
+        sim.evaluate(sim.pos, sim.vel, sim.rho)
+        gravity_only = np.array([[0.0, 0.0, -s.gravity_m_s2]] * 2)
+        if acts:
+            assert np.abs(sim.acc - gravity_only).max() > 0.0 and sim.max_mu.max() > 0.0
+            assert np.abs(sim.drho).max() > 0.0
+        else:
+            np.testing.assert_array_equal(sim.acc, gravity_only)
+            np.testing.assert_array_equal(sim.drho, np.zeros(2))
+            assert sim.max_mu.max() == 0.0

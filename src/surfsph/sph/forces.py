@@ -511,14 +511,16 @@ _FAST_MATH = {"contract", "arcp", "nsz", "reassoc"}
 
 @njit(cache=True, inline="always", fastmath=_FAST_MATH)
 def _fluid_pairs(a, lists, state_a, constants, outputs, dim, symmetric, use_sps, gather_grad, use_av, use_delta,
-                 cell_relative):
+                 cell_relative, masked):
     """The fluid pair terms of particle a in :func:`_interaction_blocks` (formulas in :func:`interactions`).
 
     Returns a's sums (dv/dt, dρ/dt, the largest μ, and the strain-rate sums with ``gather_grad``);
     with ``symmetric`` also adds b's terms.  The switches after ``outputs`` are arguments so that
     the caller can pass constants: inlined with constants, the compiler drops the branches they rule
     out (the lean copies of the loop); the other arguments come in tuples, because Python passes a
-    call of more than 30 arguments as ``*args``, which Numba does not inline."""
+    call of more than 30 arguments as ``*args``, which Numba does not inline.  ``masked`` (a
+    constant) gives the list's pairs beyond 2h a zero weight instead of skipping them, and adds the
+    artificial viscosity by a select: the same sums without a data-dependent branch."""
     record, nbr_start, nbr_index, cell_column, cell_size = lists
     (xa, ya, za, cxa, cya, cza, ua, va, wa, m_a, rho_a, pa_term, c_a, txx, txy, txz, tyy, tyz, tzz,
      vol_a) = state_a
@@ -540,10 +542,16 @@ def _fluid_pairs(a, lists, state_a, constants, outputs, dim, symmetric, use_sps,
             ry += (cya - float(record[b, cell_column + 1])) * cell_size
             rz += (cza - float(record[b, cell_column + 2])) * cell_size
         r2 = rx * rx + ry * ry + rz * rz
-        if r2 >= support2:
+        inside = r2 < support2
+        if not masked and not inside:
             continue
         q = math.sqrt(r2) * inv_h
-        t = 1.0 - 0.5 * q
+        # masked: a pair in the skin (r ≥ 2h) gets t = 0, so every term below is an exact zero and the
+        # loop has no branch on the distance (a quarter of a Verlet list's pairs are in the skin, in
+        # an order no predictor follows once the particles leave the lattice).  Used by the AV copy
+        # only: the 50k AV dam break's pass x1.15 faster on a jittered state (x0.98 on the lattice);
+        # the SPS copy, with more work per pair, gains nothing (x1.01 / x0.98 on the 0.04 m scene)
+        t = max(1.0 - 0.5 * q, 0.0) if masked else 1.0 - 0.5 * q
         f = grad_scale * t * t * t  # (1/r) dW/dr of Wendland C2 (kernels.wendland_gradient_factor)
         gx = f * rx
         gy = f * ry
@@ -560,10 +568,13 @@ def _fluid_pairs(a, lists, state_a, constants, outputs, dim, symmetric, use_sps,
         r_dot_grad = rx * gx + ry * gy + rz * gz
         visc = visc4 * r_dot_grad * inv_rho_sum * inv_r2e
         v_dot_r = vx * rx + vy * ry + vz * rz
-        mu = abs(h * v_dot_r * inv_r2e)
+        mu = abs(h * v_dot_r * inv_r2e) if inside else 0.0
         if mu > mu_max:
             mu_max = mu
-        if use_av and v_dot_r < 0.0:
+        if use_av and masked:  # the same term as a select: approaching and receding pairs alternate unpredictably
+            av = artificial_viscosity_alpha * (c_a + float(record[b, R_C])) * mu * inv_rho_sum
+            p_term += av if v_dot_r < 0.0 else 0.0
+        elif use_av and v_dot_r < 0.0:
             # Π_ab = −α c̄ μ_ab / ρ̄ = α c̄ |μ_ab| / ρ̄, c̄ = (c_a + c_b)/2, ρ̄ = (ρ_a + ρ_b)/2 (μ_ab < 0)
             p_term += artificial_viscosity_alpha * (c_a + float(record[b, R_C])) * mu * inv_rho_sum
         fx = visc * vx - p_term * gx
@@ -719,16 +730,17 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                            tzz, vol_a)
                 if lean and dim == 3:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
-                                        3, True, True, gather_grad, False, False, False)
+                                        3, True, True, gather_grad, False, False, False, False)
                 elif lean and dim == 2:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
-                                        2, True, True, gather_grad, False, False, False)
+                                        2, True, True, gather_grad, False, False, False, False)
                 elif lean_av and dim == 3:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
-                                        3, True, False, False, True, False, False)
+                                        3, True, False, False, True, False, False, True)
                 else:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
-                                        dim, symmetric, use_sps, gather_grad, use_av, use_delta, cell_relative)
+                                        dim, symmetric, use_sps, gather_grad, use_av, use_delta, cell_relative,
+                                        False)
                 fax, fay, faz, fdrho, fmu, sxx, syy, szz, sxy, sxz, syz = sums
                 ax += fax
                 ay += fay
