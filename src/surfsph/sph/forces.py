@@ -728,9 +728,12 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                 # fluid loop stays free of the image code, which takes registers even where it is idle
                 state_a = (xa, ya, za, cxa, cya, cza, ua, va, wa, m_a, rho_a, pa_term, c_a, txx, txy, txz, tyy, tyz,
                            tzz, vol_a)
-                if lean and dim == 3:
+                if lean and dim == 3 and gather_grad:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
-                                        3, True, True, gather_grad, False, False, False, False)
+                                        3, True, True, True, False, False, False, False)
+                elif lean and dim == 3:
+                    sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
+                                        3, True, True, False, False, False, False, False)
                 elif lean and dim == 2:
                     sums = _fluid_pairs(a, pair_lists, state_a, pair_constants, pair_outputs,
                                         2, True, True, gather_grad, False, False, False, False)
