@@ -348,3 +348,27 @@ def test_a_pair_in_the_neighbour_skin_adds_nothing(physics, variant):
             np.testing.assert_array_equal(sim.acc, gravity_only)
             np.testing.assert_array_equal(sim.drho, np.zeros(2))
             assert sim.max_mu.max() == 0.0
+
+
+def test_a_boundary_particle_in_the_neighbour_skin_pushes_nothing(physics):
+    """One fluid particle over one Monaghan–Kajtar boundary particle 2.05h below it (in the
+    fluid–boundary list, whose radius is 2h plus the skin, but outside the kernel's support):
+    dv/dt is gravity alone, exactly.  The force is written without a branch on the distance
+    (forces._boundary_force: Φ from max(1 − q/2, 0)); (1 − q/2)⁴ of q = 2.05 is 4e-7, so only an
+    exact comparison sees a missing clamp.  At 1.95h the particle must push (the test's check that
+    it can fail)."""
+    physics = dict(physics, boundary_model="particles")
+    s = SolverSettings.from_config(physics, 3, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+    h = s.smoothing_length_m
+    for separation, acts in ((2.05 * h, False), (1.95 * h, True)):
+        rho = np.full(1, 1000.0)
+        sim = Simulation(s, np.array([[0.2, 0.2, 0.1 + separation]]), np.zeros((1, 3)), rho, rho * DX**3,
+                         np.array([[0.2, 0.2, 0.1]]), [0.0] * 3, [0.4] * 3, walls=Walls(planes=np.zeros((0, 6))))
+        sim.rebuild()
+        assert sim.fb_start[-1] == 1  # the boundary particle is in the list
+        sim.evaluate(sim.pos, sim.vel, sim.rho)
+        gravity_only = np.array([[0.0, 0.0, -s.gravity_m_s2]])
+        if acts:
+            assert sim.acc[0, 2] > -s.gravity_m_s2 and sim.acc[0, 0] == sim.acc[0, 1] == 0.0
+        else:
+            np.testing.assert_array_equal(sim.acc, gravity_only)

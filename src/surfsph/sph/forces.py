@@ -22,7 +22,7 @@ from numba import get_num_threads, njit, prange
 
 from .integrate import _bed_facet  # (correction.py and shifting.py import it from here too)
 from .integrate import max_row_norm_squared
-from .kernels import wendland, wendland_gradient_factor, wendland_shape
+from .kernels import wendland, wendland_gradient_factor
 from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, pair_walls, wall_candidates
 
 # indices into the 6-component symmetric tensor storage (n, 6)
@@ -391,20 +391,25 @@ def _wall_profile(distance, table, step):
 
 
 @njit(cache=True, inline="always")
-def _boundary_force(xa, ya, za, bpos, k, dim, h, support2, coefficient):
+def _boundary_force(xa, ya, za, bpos, k, dim, h, coefficient):
     """Monaghan & Kajtar (2009) repulsive force per unit mass on fluid a from boundary particle k.
 
     f_ak = (K/β) (r_ak / r_ak²) Φ(r_ak/h) · 2 m_k/(m_a + m_k), with m_k = m_a so the mass factor is 1
-    (seed eq. 3; methods.md §4).  ``coefficient`` = K/β.
+    (seed eq. 3; methods.md §4).  ``coefficient`` = K/β.  Without a branch on the distance (the
+    list's boundary particles beyond 2h, a quarter of them, come in no predictable order): Φ is
+    written with max(1 − q/2, 0), which is 0 from q = 2 on, and r = 0 divides by 1 instead of 0
+    (r_ak is then 0, so the force is 0 as before); inside the support the same operations as
+    :func:`kernels.wendland_shape`.
     """
     xk, yk, zk = _components(bpos, k, dim)
     rx = xa - xk
     ry = ya - yk
     rz = za - zk
     r2 = rx * rx + ry * ry + rz * rz
-    if r2 >= support2 or r2 == 0.0:
-        return 0.0, 0.0, 0.0
-    s = coefficient * wendland_shape(math.sqrt(r2) / h) / r2
+    q = math.sqrt(r2) / h
+    t = max(1.0 - 0.5 * q, 0.0)
+    t2 = t * t
+    s = coefficient * (t2 * t2 * (1.0 + 2.0 * q)) / (r2 if r2 > 0.0 else 1.0)
     return s * rx, s * ry, s * rz
 
 
@@ -787,7 +792,7 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                         kb = boundary_scale * max(still_water_level - fixed_boundary_positions[fixed_index[k], zi],
                                                   boundary_depth_floor)
                         fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim,
-                                                     h, support2, kb)
+                                                     h, kb)
                         ax += fx
                         ay += fy
                         az += fz
@@ -795,7 +800,7 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                         kb = boundary_scale * max(still_water_level - moving_boundary_positions[moving_index[k], zi],
                                                   boundary_depth_floor)
                         fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
-                                                     h, support2, kb)
+                                                     h, kb)
                         ax += fx
                         ay += fy
                         az += fz
@@ -815,13 +820,13 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                         k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
                     for k in range(fixed_start[a], fixed_start[a + 1]):
                         fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim,
-                                                     h, support2, k_over_beta)
+                                                     h, k_over_beta)
                         ax += fx
                         ay += fy
                         az += fz
                     for k in range(moving_start[a], moving_start[a + 1]):
                         fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
-                                                     h, support2, k_over_beta)
+                                                     h, k_over_beta)
                         ax += fx
                         ay += fy
                         az += fz
