@@ -86,9 +86,10 @@ def test_2d_scene_starts_quietly(config):
     case = case_config(config, "test3_bar2d")
     scene = build_scene(case, 0.04)
     sim = scene.simulation
-    mass0 = sim.mass.sum()
+    masses0 = np.sort(sim.mass)
     assert runner.run(sim, case["waves"]["period_s"], progress_interval_wall_s=1e9)
-    assert sim.mass.sum() == mass0
+    # every particle keeps its own mass (sorted arrays: a sum after the cell sort's reordering may differ by an ulp)
+    np.testing.assert_array_equal(np.sort(sim.mass), masses0)
     assert sim.diagnostics()["mach"] < case["physics"]["limits"]["mach_warning"]
 
 

@@ -220,7 +220,7 @@ def test_defaults_run_a_long_flume_case(physics, single_thread):
     the waves shoaling and breaking on the beach, no detector trips, mass exact, volume within 0.5 %."""
     sim, motion = stability.build_flume(physics, 0.02, wave_height_m=0.04, period_s=1.0, depth_m=0.15,
                                         flat_length_m=2.5, beach_slope=0.2, settling_duration_s=0.2)
-    m0 = sim.mass.sum()
+    masses0 = np.sort(sim.mass)
     runner.run(sim, 0.0, progress_interval_wall_s=1e9)
     v0 = float(np.sum(sim.mass / sim.rho))
     assert runner.run(sim, 7.0, progress_interval_wall_s=1e9)
@@ -228,7 +228,9 @@ def test_defaults_run_a_long_flume_case(physics, single_thread):
     d = sim.diagnostics()
     print(f"\nflume defaults 7 s: {sim.step} steps, {sim.n_fluid} particles, volume drift {drift:+.2e}, "
           f"max Mach {d['mach']:.3f}, rho {d['density_min_kg_m3']:.1f}-{d['density_max_kg_m3']:.1f}")
-    assert sim.mass.sum() == m0
+    # mass exact: every particle keeps its own mass.  Compared as sorted arrays, not as sums: the
+    # arrays are re-sorted by cell at every rebuild, and a sum in another order may differ by an ulp
+    np.testing.assert_array_equal(np.sort(sim.mass), masses0)
     assert abs(drift) < 0.005
 
 
