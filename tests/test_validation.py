@@ -511,7 +511,7 @@ def _flume_check(r, target_h, height_tol, celerity_tol, record_property):
     assert abs(c_err) <= celerity_tol
 
 
-@pytest.mark.xfail(reason='Open (issue 3): at dx = 0.05 the max − min height comes out +32 % with the defaults on 2026-12-18 (criterion 5 %; the first-harmonic height −29 %, celerity −0.9 %, criterion 2 %); the second session measured +11 %, the twenty-third +4.3 % and celerity −1.9 % (an xpass by chance after a round-off-level change of the pair sums; first-harmonic height −35 %; the twenty-sixth +21.1 % and −1.6 % after the boundary force's, again round-off-level, change), and H from +1.5 to +22 % and celerity from −8 to +0.7 % across the wall / SPS / k_MK options: at 2 particles per wave height the furthest-particle gauge is noise (docs/validation.md §8).', strict=False, raises=AssertionError)
+@pytest.mark.xfail(reason='Open (issue 3): at dx = 0.05 the max − min height comes out +32 % with the defaults on 2026-12-18 (criterion 5 %; the first-harmonic height −29 %, celerity −0.9 %, criterion 2 %); the second session measured +11 %, the twenty-third +4.3 % and celerity −1.9 % (an xpass by chance after a round-off-level change of the pair sums; first-harmonic height −35 %; the twenty-sixth +21.1 % and −1.6 % after the round-off-level change of the boundary force), and H from +1.5 to +22 % and celerity from −8 to +0.7 % across the wall / SPS / k_MK options: at 2 particles per wave height the furthest-particle gauge is noise (docs/validation.md §8).', strict=False, raises=AssertionError)
 def test_piston_flume_coarse(physics, record_property):
     """Coarse piston flume, h = 0.5 m, H = 0.1 m, T = 1.5 s (Biesel stroke, 1-period ramp), dx = 0.05
     (10 particles per depth, 2 per wave height), 12 m flat flume with a vertical end wall.
