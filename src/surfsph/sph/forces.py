@@ -22,7 +22,7 @@ from numba import get_num_threads, njit, prange
 
 from .integrate import _bed_facet  # (correction.py and shifting.py import it from here too)
 from .integrate import max_row_norm_squared
-from .kernels import wendland, wendland_gradient_factor
+from .kernels import wendland, wendland_gradient_factor, wendland_shape
 from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, pair_walls, wall_candidates
 
 # indices into the 6-component symmetric tensor storage (n, 6)
@@ -396,20 +396,16 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, coefficient):
 
     f_ak = (K/β) (r_ak / r_ak²) Φ(r_ak/h) · 2 m_k/(m_a + m_k), with m_k = m_a so the mass factor is 1
     (seed eq. 3; methods.md §4).  ``coefficient`` = K/β.  Without a branch on the distance (the
-    list's boundary particles beyond 2h, a quarter of them, come in no predictable order): Φ is
-    written with max(1 − q/2, 0), which is 0 from q = 2 on, and r = 0 divides by 1 instead of 0
-    (r_ak is then 0, so the force is 0 as before); inside the support the same operations as
-    :func:`kernels.wendland_shape`.
+    list's boundary particles beyond 2h, a quarter of them, come in no predictable order):
+    :func:`kernels.wendland_shape` is branch-free and 0 from q = 2 on, and r = 0 divides by 1
+    instead of 0 (r_ak is then 0, so the force is 0 as before).
     """
     xk, yk, zk = _components(bpos, k, dim)
     rx = xa - xk
     ry = ya - yk
     rz = za - zk
     r2 = rx * rx + ry * ry + rz * rz
-    q = math.sqrt(r2) / h
-    t = max(1.0 - 0.5 * q, 0.0)
-    t2 = t * t
-    s = coefficient * (t2 * t2 * (1.0 + 2.0 * q)) / (r2 if r2 > 0.0 else 1.0)
+    s = coefficient * wendland_shape(math.sqrt(r2) / h) / (r2 if r2 > 0.0 else 1.0)
     return s * rx, s * ry, s * rz
 
 

@@ -22,10 +22,13 @@ def wendland_normalisation(smoothing_length_m: float, dim: int) -> float:
 
 @njit(cache=True, inline="always")
 def wendland_shape(q: float) -> float:
-    """Φ(q) = (1 − q/2)^4 (1 + 2q) for q ≤ 2, else 0 (unnormalised Wendland C2)."""
-    if q >= 2.0:
-        return 0.0
-    a = 1.0 - 0.5 * q
+    """Φ(q) = (1 − q/2)^4 (1 + 2q) for q ≤ 2, else 0 (unnormalised Wendland C2; Wendland 1995).
+
+    Written as max(1 − q/2, 0)^4 (1 + 2q), without a branch on q: exactly 0 from q = 2 on (finite
+    q), the same operations below it, so a loop over a Verlet list (whose skin entries lie beyond
+    2h in no predictable order) pays no mispredicted branch.
+    """
+    a = max(1.0 - 0.5 * q, 0.0)
     a2 = a * a
     return a2 * a2 * (1.0 + 2.0 * q)
 
