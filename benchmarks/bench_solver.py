@@ -40,7 +40,12 @@ ns_per_particle_step, reference_pair_ns (the machine's speed at the job's start:
 surfsph.machine_speed, ns per listed pair of a fixed 13 824-particle block on one thread) and
 ns_per_particle_step_in_reference_pairs (the step's cost in those units, comparable across days),
 bytes_per_particle (peak RSS above the compiled-code baseline / n_fluid, over
-building the case and its whole steps, before the phase timings add the benchmark's own copies),
+building the case and its whole steps, before the phase timings add the benchmark's own copies;
+the kernel's peak mark is reset at the baseline, so a compile in the warm-up does not count:
+peak_rss_since says whether it was; and a throwaway process runs each job's warm-up first, so the
+measured one loads every kernel from Numba's cache: after a compile the freed compiler heap would
+hold the simulation's first arrays and hide them from the RSS, 305 against 842 B per particle for
+the 50k AV dam break measured cold and warm),
 neighbours_per_particle, phase_share (of one step), phase_ns_per_particle_step, and
 speedup_2_over_1_threads (the median over the rounds of the round's 1-thread step time over its
 2-thread one: same process, same steps) and its rounds on the 2-thread line; rounds,
@@ -70,6 +75,29 @@ ROOT = Path(__file__).resolve().parents[1]
 def _rss_mb() -> float:
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def _reset_peak_rss() -> bool:
+    """Reset the kernel's peak-RSS mark (VmHWM) to the current RSS: ``5`` into /proc/self/clear_refs
+    (Linux >= 4.0, proc(5)).  Then the peak read later is the simulation's alone, not the Numba
+    compiler's when the warm-up had to compile (a cold cache after a kernel edit).  False where the
+    file cannot be written: the peak is then the process's lifetime peak (ru_maxrss)."""
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _peak_rss_mb(reset: bool) -> float:
+    """Peak RSS [MiB] since :func:`_reset_peak_rss` (VmHWM) or, without a reset, since the start."""
+    if reset:
+        with open("/proc/self/status") as fh:
+            for row in fh:
+                if row.startswith("VmHWM:"):
+                    return int(row.split()[1]) / 1024.0
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _physics(variant: str, walls: str, coupling: str) -> dict:
@@ -161,6 +189,11 @@ def _case_physics(case_name: str) -> dict:
     return copy.deepcopy(case_config(load_config(_config_files()), case_name)["physics"])
 
 
+#: steps of the tiny warm-up case: past a neighbour rebuild (every 10) and a Shepard filter (every 20),
+#: so that every kernel a timed step calls is loaded before the RSS baseline
+WARM_UP_STEPS = 21
+
+
 def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int,
            pair_symmetry: bool = True, record_precision: str = "float64",
            smoothing_length_ratio: float | None = None, rounds: int = 3) -> list[dict]:
@@ -184,7 +217,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         physics["smoothing_length_ratio"] = smoothing_length_ratio
     numba.set_num_threads(1)
     tiny = build_dambreak(3, 300, physics)  # load every compiled kernel first: RSS baseline excludes code
-    for _ in range(2):
+    for _ in range(WARM_UP_STEPS):
         tiny.begin_step()
         tiny.advance(10.0)
     del tiny
@@ -193,6 +226,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
     # the machine's speed this minute (one thread; machine_speed.py), before the RSS baseline
     reference = reference_pair_ns()
     rss0 = _rss_mb()
+    peak_reset = _reset_peak_rss()
     t_build = time.perf_counter()
     n_nodes = 0
     if case == "dambreak3d":
@@ -212,6 +246,8 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
     for _ in range(2):  # warm-up (sizes the work arrays; leaves the lists fresh)
         sim.begin_step()
         sim.advance(t_end)
+    if steps == 0:  # main's throwaway warm-up process: it compiled into the cache, nothing to time
+        return []
     lines = []
     per_thread = {}
     # every thread count times the same steps from the same state, in ``rounds`` alternating rounds
@@ -256,7 +292,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
             if peak_steps_mb is None:
                 # the simulation's own peak (one thread): before any restore or the phase timings
                 # below add the benchmark's copies
-                peak_steps_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+                peak_steps_mb = _peak_rss_mb(peak_reset)
     for threads in thread_counts:
         numba.set_num_threads(threads)
         per_step = statistics.median(step_times[threads])
@@ -324,6 +360,7 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
     for line in lines:
         line["bytes_per_particle"] = round((peak_steps_mb - rss0) * 2**20 / n, 1)
         line["peak_rss_mb"] = round(peak_steps_mb, 1)
+        line["peak_rss_since"] = "baseline (VmHWM reset)" if peak_reset else "process start (ru_maxrss)"
         line["rounds"] = rounds
         line["step_s_rounds"] = [round(v, 5) for v in step_times[line["threads"]]]
         line["block_end_step_and_time_s"] = block_end[line["threads"]]
@@ -401,7 +438,11 @@ def main():
     failed = 0
     for case, size, variant, walls, coupling, ratio, symmetry, precision in jobs:
         steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
-        proc = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
+        # steps 0: the job's build and warm-up alone in a throwaway process, so that the measured process
+        # finds every kernel in Numba's cache (its RSS baseline and peak then hold no compiler heap)
+        warm = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
+                               "0", symmetry, precision, ratio, "1"], capture_output=True, text=True, env=env)
+        proc = warm if warm.returncode else subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
                                str(steps), symmetry, precision, ratio, str(args.rounds)], capture_output=True,
                               text=True, env=env)
         if proc.returncode:
