@@ -179,3 +179,13 @@ def test_bench_solver_times_both_thread_counts_on_the_same_steps():
     ends = [tuple(end) for d in lines for end in d["block_end_step_and_time_s"]]
     assert len(ends) == 4 and len(set(ends)) == 1 and ends[0][0] > 0
     assert len(lines[1]["speedup_2_over_1_threads_rounds"]) == 2
+
+
+@pytest.mark.parametrize("args, message", [(["--cases", "dambreak"], "--cases 'dambreak'"),
+                                           (["--cases", "test4"], "--cases 'test4'"),
+                                           (["--rounds", "0"], "--rounds 0")])
+def test_bench_list_fill_refuses_bad_arguments_in_one_line(args, message):
+    """bench_list_fill.py names the bad argument and what is allowed (exit 2) before building anything."""
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_list_fill.py"), *args],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and message in out.stderr and not out.stdout

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 from .cells import linear_cell_index
 from .integrate import max_row_distance_squared
@@ -72,13 +72,28 @@ def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, r
     return count
 
 
+#: rows of a chunk per block dealt round-robin to the threads by :func:`_fill_chunk`
+_ROWS_PER_BLOCK = 64
+
+
 @njit(cache=True, parallel=True)
 def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
-                buffer, counts):
+                buffer, counts, n_threads):
+    """counts[row] = :func:`_scan_cells` of point ``first + row`` into ``buffer[row]``, for the chunk's rows.
+
+    The rows go in blocks of 64, dealt round-robin to ``n_threads`` parts (part p: blocks p, p + P,
+    ...), not as Numba's contiguous halves of the prange: along the cell order a list's cost varies
+    with the walls a cell column meets, so contiguous halves carry unequal work (the 50k dam break's
+    fluid–boundary list: 2 threads ×1.4 with halves, ×1.75 dealt; the same lists, each row its own)."""
     capacity = buffer.shape[1] - 1  # the last column is _scan_cells' spare
-    for row in prange(last - first):
-        counts[row] = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size, shape,
-                                  radius2, self_mode, buffer, row, capacity)
+    m = last - first
+    n_blocks = (m + _ROWS_PER_BLOCK - 1) // _ROWS_PER_BLOCK
+    n_parts = min(n_threads, max(n_blocks, 1))
+    for part in prange(n_parts):
+        for blk in range(part, n_blocks, n_parts):
+            for row in range(blk * _ROWS_PER_BLOCK, min((blk + 1) * _ROWS_PER_BLOCK, m)):
+                counts[row] = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                          shape, radius2, self_mode, buffer, row, capacity)
 
 
 @njit(cache=True, parallel=True)
@@ -123,18 +138,19 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     # (3 MB at 8 192 points in 3D) was a rebuild's largest transient in small cases (62 B per
     # particle at 50 000)
     chunk = min(chunk, max(n // 16, 1024), max(n, 1))
+    n_threads = get_num_threads()  # read here: a jitted get_num_threads() defeats Numba's cache
     buffer = np.empty((chunk, capacity + 1), dtype=np.int32)  # + _scan_cells' spare column
     counts = np.empty(chunk, dtype=np.int64)
     for first in range(0, n, chunk):
         last = min(first + chunk, n)
         m = last - first
         _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                    self_mode, buffer, counts)
+                    self_mode, buffer, counts, n_threads)
         widest = int(counts[:m].max()) if m else 0
         if widest > buffer.shape[1] - 1:
             buffer = np.empty((chunk, widest + 17), dtype=np.int32)
             _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                        self_mode, buffer, counts)
+                        self_mode, buffer, counts, n_threads)
         ends = np.cumsum(counts[:m])
         size = int(ends[-1]) if m else 0
         if total + size > index.size:
