@@ -45,13 +45,16 @@ JITTER_DX = 0.15
 
 @njit(parallel=True)
 def contiguous_fill(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
-                    buffer, counts, n_threads):
+                    buffer, counts, n_threads, run_counts):
     """The reference schedule: ``prange`` over the chunk's rows, split by Numba into contiguous parts
-    (``n_threads`` unused; same signature as ``neighbours._fill_chunk``)."""
+    (``n_threads`` unused; same signature and run encoding as ``neighbours._fill_chunk``)."""
     capacity = buffer.shape[1] - 1
     for row in prange(last - first):
-        counts[row] = neighbours._scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
-                                             shape, radius2, self_mode, buffer, row, capacity)
+        count = neighbours._scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                       shape, radius2, self_mode, buffer, row, capacity)
+        counts[row] = count
+        if run_counts.size and count <= capacity:
+            run_counts[row] = neighbours._encode_row(buffer, row, count)
 
 
 def build_case(case: str):

@@ -154,9 +154,24 @@ def main(argv=None) -> int:
     if sim.settings.wall_images == "mirror":
         kinds["no images"] = {"include_images": False}
     versions = {"working tree": working, f"revision {sha[:12]}": old}
+    # the boundary lists' format of each version: run-encoded at 2h + skin/2 (forces.py imports
+    # neighbours.run_first), or, before that, plain at 2h + skin, built here for the revision's passes
+    run_encoded = sim.fb_start, sim.fb_index, sim.mb_start, sim.mb_index
+    plain = run_encoded
+    if not all(hasattr(module, "run_first") for module in versions.values()):
+        from surfsph.sph import neighbours
+
+        s, g = sim.settings, sim.grid
+        radius = s.support_radius_m + s.neighbour_skin_m
+        plain = (*neighbours.build_list(sim.pos, sim.fixed_pos, sim.fixed_cell_start, g.origin_m, g.cell_size_m,
+                                        g.shape, radius, False),
+                 *(neighbours.build_list(sim.pos, sim.moving_pos, solver_module.sort_points(sim.moving_pos, g)[1],
+                                         g.origin_m, g.cell_size_m, g.shape, radius, False)
+                   if sim.moving_pos.shape[0] else (sim.mb_start, sim.mb_index)))
 
     def one_pass(module, options):
         solver_module.forces = module
+        sim.fb_start, sim.fb_index, sim.mb_start, sim.mb_index = run_encoded if hasattr(module, "run_first") else plain
         try:
             sim.force_pass(pos, vel, rho, **options)
         except TypeError as exc:
@@ -164,6 +179,7 @@ def main(argv=None) -> int:
                              f"({exc}); compare revisions with the same forces.interactions") from None
         finally:
             solver_module.forces = working
+            sim.fb_start, sim.fb_index, sim.mb_start, sim.mb_index = run_encoded
         return sim.acc.copy(), sim.drho.copy(), sim.max_mu.copy()
 
     results, first_call_s = {}, {}

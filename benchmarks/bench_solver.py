@@ -34,7 +34,7 @@ Keys: case, dim, n_fluid, n_boundary, threads, dtype (storage precision of the p
 pass gathers; the state is float64), integrator, physics, walls, sps_coupling,
 pair_symmetry, particle_steps_per_s, force_evaluations_per_s (fluid particles × force evaluations / s over whole
 steps), pair_interactions_per_s (ordered fluid–fluid pairs, i.e. each particle's neighbours inside
-2h + skin, + fluid–boundary pairs, × evaluations / s), pair_evaluations_per_s (pairs computed: with
+2h + skin, + fluid–boundary pairs, inside 2h + skin/2, × evaluations / s), pair_evaluations_per_s (pairs computed: with
 pair symmetry each fluid pair once for both particles),
 ns_per_particle_step, reference_pair_ns (the machine's speed at the job's start:
 surfsph.machine_speed, ns per listed pair of a fixed 13 824-particle block on one thread) and
@@ -332,7 +332,9 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
                      "probe_share_of_step_at_1e5_nodes": t_sample / n_nodes * 1e5 / per_step}
         # ordered fluid–fluid pairs (a half list holds each once, for both particles) + boundary pairs
         ff_ordered = float(sim.ff_start[-1]) * (2.0 if s.pair_symmetry else 1.0)
-        pairs = ff_ordered + float(sim.fb_start[-1] + sim.mb_start[-1])
+        # (the boundary lists are run-encoded: fb_start counts runs, fb_pairs the boundary particles)
+        boundary_pairs = float(sim.fb_pairs + sim.mb_pairs)
+        pairs = ff_ordered + boundary_pairs
         line = {
             "case": label, "dim": s.dim, "n_fluid": n,
             "n_boundary": int(sim.fixed_pos.shape[0] + sim.moving_pos.shape[0]),
@@ -344,10 +346,8 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
             "force_evaluations_per_s": n * evaluations / per_step,
             "pair_interactions_per_s": pairs * evaluations / per_step,
             "ns_per_particle_step": per_step / n * 1e9,
-            "pair_evaluations_per_s": (float(sim.ff_start[-1]) + float(sim.fb_start[-1] + sim.mb_start[-1]))
-            * evaluations / per_step,
-            "neighbours_per_particle": {"fluid": ff_ordered / n,
-                                        "boundary": float((sim.fb_start[-1] + sim.mb_start[-1]) / n)},
+            "pair_evaluations_per_s": (float(sim.ff_start[-1]) + boundary_pairs) * evaluations / per_step,
+            "neighbours_per_particle": {"fluid": ff_ordered / n, "boundary": boundary_pairs / n},
             "phase_share": {k: round(v / per_step, 4) for k, v in phases.items()},
             "phase_ns_per_particle_step": {k: round(v / n * 1e9, 1) for k, v in phases.items()},
             "step_s": per_step, "build_s": round(t_build, 2), "dt_s": sim._last_dt, **probe,

@@ -274,6 +274,55 @@ def test_neighbour_list_vs_brute_force(dim, same):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
+def test_run_encoded_list_is_the_plain_list(dim):
+    """The run-encoded boundary list (``runs=True``) holds exactly the plain list's neighbours, in the
+    same order, as maximal runs of consecutive indices (no run could be merged with the next unless
+    it is 128 long), and counts them: on random points, and on a dense lattice wall whose rows of
+    consecutive indices inside the radius are longer than one run holds (split at 128)."""
+    rng = np.random.default_rng(70 + dim)
+    upper = np.array([0.6, 0.4, 0.3][:dim])
+    radius = 0.0572
+    grid = cells.CellGrid.covering(np.zeros(dim), upper, radius)
+    pts = rng.uniform(0, upper, (1500 if dim == 2 else 2500, dim))
+    # random boundary points, and a lattice plane z = 0.1 at spacing radius/100 along x (rows of 200
+    # consecutive indices inside the radius of a point just above it; cells are wider than the radius,
+    # so a row is consecutive across the cells the scan visits)
+    xs = np.arange(0.0, 0.6, radius / 100)
+    plane = np.zeros((xs.size, dim))
+    plane[:, 0] = xs
+    plane[:, dim - 1] = 0.1
+    if dim == 3:
+        plane[:, 1] = 0.2
+    for others in (rng.uniform(0, upper, (800, dim)), plane):
+        order, start_c = cells.sort_points(others, grid)
+        others = np.ascontiguousarray(others[order])
+        for capacity, chunk in ((None, 65536), (2, 97)):
+            start, index = neighbours.build_list(pts, others, start_c, grid.origin_m, grid.cell_size_m,
+                                                 grid.shape, radius, False, capacity=capacity, chunk=chunk)
+            r_start, runs, pairs = neighbours.build_list(pts, others, start_c, grid.origin_m, grid.cell_size_m,
+                                                         grid.shape, radius, False, capacity=capacity,
+                                                         chunk=chunk, runs=True)
+            assert pairs == start[-1] > 0
+            e_start, e_index = neighbours.expand_runs(r_start, runs)
+            np.testing.assert_array_equal(e_start, start)
+            np.testing.assert_array_equal(e_index, index)
+            first, length = runs >> neighbours.RUN_LENGTH_BITS, (runs & 127) + 1
+            assert np.all(runs >= 0) and np.all(length <= 128)
+            for a in range(pts.shape[0]):
+                k0, k1 = r_start[a], r_start[a + 1]
+                if k1 - k0 < 2:
+                    continue
+                # a run that could be merged with the next would be consecutive with it and below 128
+                joinable = (first[k0:k1 - 1] + length[k0:k1 - 1] == first[k0 + 1:k1]) & (length[k0:k1 - 1] < 128)
+                assert not joinable.any()
+        if others is plane:
+            assert length.max() == 128  # the long rows were split
+    with pytest.raises(ValueError, match="different set"):
+        neighbours.build_list(pts, pts, start_c, grid.origin_m, grid.cell_size_m, grid.shape, radius, True,
+                              runs=True)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("half", [False, True])
 def test_neighbour_list_outside_the_grid_and_on_the_radius(dim, half):
     """The list is exact at the scan's edges: points beyond the grid (clamped into its edge cells),

@@ -9,6 +9,8 @@ import math
 import numpy as np
 import pytest
 
+from surfsph.sph import neighbours
+
 pytestmark = pytest.mark.usefixtures("single_thread")
 
 
@@ -32,7 +34,8 @@ def _check_lists(sim, positions):
     support = sim.settings.support_radius_m
     m_ff = _missing_pairs(positions, positions, sim.ff_start, sim.ff_index, support, True,
                           half=sim.settings.pair_symmetry)
-    m_fb = _missing_pairs(positions, sim.fixed_pos, sim.fb_start, sim.fb_index, support, False)
+    m_fb = _missing_pairs(positions, sim.fixed_pos, *neighbours.expand_runs(sim.fb_start, sim.fb_index),
+                          support, False)
     return m_ff + m_fb
 
 

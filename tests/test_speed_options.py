@@ -352,7 +352,7 @@ def test_a_pair_in_the_neighbour_skin_adds_nothing(physics, variant):
 
 def test_a_boundary_particle_in_the_neighbour_skin_pushes_nothing(physics):
     """One fluid particle over one Monaghan–Kajtar boundary particle 2.05h below it (in the
-    fluid–boundary list, whose radius is 2h plus the skin, but outside the kernel's support):
+    fluid–boundary list, whose radius is 2h plus half the skin, but outside the kernel's support):
     dv/dt is gravity alone, exactly.  The force is written without a branch on the distance
     (forces._boundary_force: Φ from max(1 − q/2, 0)); (1 − q/2)⁴ of q = 2.05 is 4e-7, so only an
     exact comparison sees a missing clamp.  At 1.95h the particle must push (the test's check that

@@ -24,6 +24,7 @@ from .integrate import _bed_facet  # (correction.py and shifting.py import it fr
 from .integrate import max_row_norm_squared
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
 from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, pair_walls, wall_candidates
+from .neighbours import run_first, run_length
 
 # indices into the 6-component symmetric tensor storage (n, 6)
 XX, XY, XZ, YY, YZ, ZZ = 0, 1, 2, 3, 4, 5
@@ -624,8 +625,8 @@ def _fluid_pairs(a, lists, state_a, constants, outputs, dim, symmetric, use_sps,
 
 @njit(cache=True, parallel=True, fastmath=_FAST_MATH)
 def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, block_start, symmetric,
-                        fixed_boundary_positions, fixed_start, fixed_index,
-                        moving_boundary_positions, moving_start, moving_index,
+                        fixed_boundary_positions, fixed_start, fixed_runs,
+                        moving_boundary_positions, moving_start, moving_runs,
                         planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
                         smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
                         stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,
@@ -785,21 +786,23 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                 if boundary_depth_at_wall:
                     # K from each boundary particle's own depth: a potential force (forces.interactions)
                     for k in range(fixed_start[a], fixed_start[a + 1]):
-                        kb = boundary_scale * max(still_water_level - fixed_boundary_positions[fixed_index[k], zi],
-                                                  boundary_depth_floor)
-                        fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim,
-                                                     h, kb)
-                        ax += fx
-                        ay += fy
-                        az += fz
+                        first = run_first(fixed_runs[k])
+                        for j in range(first, first + run_length(fixed_runs[k])):
+                            kb = boundary_scale * max(still_water_level - fixed_boundary_positions[j, zi],
+                                                      boundary_depth_floor)
+                            fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, j, dim, h, kb)
+                            ax += fx
+                            ay += fy
+                            az += fz
                     for k in range(moving_start[a], moving_start[a + 1]):
-                        kb = boundary_scale * max(still_water_level - moving_boundary_positions[moving_index[k], zi],
-                                                  boundary_depth_floor)
-                        fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
-                                                     h, kb)
-                        ax += fx
-                        ay += fy
-                        az += fz
+                        first = run_first(moving_runs[k])
+                        for j in range(first, first + run_length(moving_runs[k])):
+                            kb = boundary_scale * max(still_water_level - moving_boundary_positions[j, zi],
+                                                      boundary_depth_floor)
+                            fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, j, dim, h, kb)
+                            ax += fx
+                            ay += fy
+                            az += fz
                     if wall_table.size > 1:
                         fx, fy, fz = _analytic_walls_at_depth(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
                                                               bed_origin_y, bed_spacing, wall_table,
@@ -815,17 +818,21 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                     else:
                         k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
                     for k in range(fixed_start[a], fixed_start[a + 1]):
-                        fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, fixed_index[k], dim,
-                                                     h, k_over_beta)
-                        ax += fx
-                        ay += fy
-                        az += fz
+                        first = run_first(fixed_runs[k])
+                        for j in range(first, first + run_length(fixed_runs[k])):
+                            fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, j, dim, h,
+                                                         k_over_beta)
+                            ax += fx
+                            ay += fy
+                            az += fz
                     for k in range(moving_start[a], moving_start[a + 1]):
-                        fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, moving_index[k], dim,
-                                                     h, k_over_beta)
-                        ax += fx
-                        ay += fy
-                        az += fz
+                        first = run_first(moving_runs[k])
+                        for j in range(first, first + run_length(moving_runs[k])):
+                            fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, j, dim, h,
+                                                         k_over_beta)
+                            ax += fx
+                            ay += fy
+                            az += fz
                     if wall_table.size > 1:
                         fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
                                                      bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
@@ -859,8 +866,8 @@ def _image_args(images, reference_density):
 
 
 def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
-                 fixed_boundary_positions, fixed_start, fixed_index,
-                 moving_boundary_positions, moving_start, moving_index,
+                 fixed_boundary_positions, fixed_start, fixed_runs,
+                 moving_boundary_positions, moving_start, moving_runs,
                  planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
                  smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
                  stiffness_b, laminar_viscosity, use_sps, sps_lagged, smagorinsky_constant,
@@ -890,7 +897,8 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     the boundary particle's, max(SWL − z_k, floor) (``wall``: a sum of central forces of fixed
     strength, so a potential force, at the price of a tangential component along vertical walls;
     analytic walls add it from ``wall_potential_table``, see :func:`_analytic_walls_at_depth`).
-    Walls act either as particles (the fixed and moving lists) or analytically (``planes`` and the
+    Walls act either as particles (the fixed and moving lists, run-encoded: ``fixed_runs[k]`` holds
+    the boundary particles run_first … run_first + run_length − 1, :mod:`neighbours`) or analytically (``planes`` and the
     bed height field with the pre-integrated profile ``wall_table``; empty arrays switch them off).
     ρ^H_ab = ρ0[(1 + ρ0 g z_ab / B)^(1/γ) − 1] (Fourtakas et al. 2019 hydrostatic correction).
     With ``sps_lagged`` the same pass also sums the strain rate S_ij = ½(∂_j u_i + ∂_i u_j) from
@@ -910,8 +918,8 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     gather_grad = use_sps and sps_lagged
     _begin_pass(acceleration, density_rate, max_mu, stress_over_rho2_out, gather_grad)
     args = (record, dim, nbr_start, nbr_index, block_start, symmetric,
-            fixed_boundary_positions, fixed_start, fixed_index,
-            moving_boundary_positions, moving_start, moving_index,
+            fixed_boundary_positions, fixed_start, fixed_runs,
+            moving_boundary_positions, moving_start, moving_runs,
             planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
             smoothing_length, normalisation, reference_density, reference_sound_speed, gamma,
             stiffness_b, laminar_viscosity, use_sps, sps_lagged, artificial_viscosity_alpha,

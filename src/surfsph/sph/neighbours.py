@@ -1,6 +1,7 @@
 """Verlet neighbour lists in compressed-row form (methods.md §8).
 
-Lists hold every pair closer than ``radius = 2h + skin`` at the time of the rebuild; force loops
+Fluid–fluid lists hold every pair closer than ``radius = 2h + skin`` at the time of the rebuild
+(fluid–boundary lists: 2h + skin/2, below); force loops
 skip pairs beyond 2h.  The solver rebuilds every N steps, and earlier if any particle has moved
 more than skin/2 since the last rebuild (two approaching particles then close at most one skin),
 so no pair inside 2h is ever missed.
@@ -8,6 +9,14 @@ so no pair inside 2h is ever missed.
 Lists are compressed rows ``start`` (n + 1,) and ``index`` (start[n],); neighbours of a are
 ``index[start[a]:start[a + 1]]``, in increasing order (cell order).  A *half* list (pair
 symmetry) holds each fluid pair once, under its lower index: b > a only.
+
+Fluid–boundary lists are *run-encoded* (``runs=True``): a fluid particle's boundary neighbours,
+boundary particles being sorted by cell and laid on lattices, come in runs of consecutive indices
+(6.3–6.4 on average in the 50k and 200k 3D dam breaks and the 0.04 m test-3 scene), and each run is one int32, ``first · 128 + (length − 1)``
+(:func:`run_first`, :func:`run_length`; runs longer than 128 are split, so at most 2^24 boundary
+particles).  A boundary particle is fixed, or moves with the piston whose displacement the guard
+counts with the fluid's, so its list needs only ``2h + skin/2``: one side moves, by at most skin/2
+in all, before the next rebuild.
 """
 
 from __future__ import annotations
@@ -72,14 +81,54 @@ def _scan_cells(i, points, others, other_cell_start, origin, cell_size, shape, r
     return count
 
 
+#: a run's length is stored as length − 1 in the low 7 bits of its int32 (first · 128 + length − 1)
+RUN_LENGTH_BITS = 7
+_RUN_MAX = 1 << RUN_LENGTH_BITS
+#: the first index of a run takes the other 24 bits (the sign bit stays clear)
+MAX_RUN_ENCODED_POINTS = 1 << 24
+
+
+@njit(cache=True, inline="always")
+def run_first(packed):
+    """First index of a run-encoded list entry (see the module docstring)."""
+    return packed >> RUN_LENGTH_BITS
+
+
+@njit(cache=True, inline="always")
+def run_length(packed):
+    """Number of consecutive indices of a run-encoded list entry (1 … 128)."""
+    return (packed & (_RUN_MAX - 1)) + 1
+
+
+@njit(cache=True, inline="always")
+def _encode_row(buffer, row, count):
+    """Rewrite ``buffer[row, :count]`` (ascending) as maximal runs of consecutive indices, at most
+    128 long, in place (the runs never outnumber the entries); return the number of runs."""
+    n_runs = 0
+    k = 0
+    while k < count:
+        first = buffer[row, k]
+        length = 1
+        while k + length < count and length < _RUN_MAX and buffer[row, k + length] == first + length:
+            length += 1
+        buffer[row, n_runs] = (first << RUN_LENGTH_BITS) | (length - 1)
+        n_runs += 1
+        k += length
+    return n_runs
+
+
 #: rows of a chunk per block dealt round-robin to the threads by :func:`_fill_chunk`
 _ROWS_PER_BLOCK = 64
 
 
 @njit(cache=True, parallel=True)
 def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
-                buffer, counts, n_threads):
+                buffer, counts, n_threads, run_counts):
     """counts[row] = :func:`_scan_cells` of point ``first + row`` into ``buffer[row]``, for the chunk's rows.
+
+    With a non-empty ``run_counts`` each row that fits its buffer is run-encoded at once, while it is
+    in cache (:func:`_encode_row`), its run count in ``run_counts[row]``; ``counts`` stays the
+    neighbour count, which the caller's overflow test needs.
 
     The rows go in blocks of 64, dealt round-robin to ``n_threads`` parts (part p: blocks p, p + P,
     ...), not as Numba's contiguous halves of the prange: along the cell order a list's cost varies
@@ -92,8 +141,32 @@ def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size
     for part in prange(n_parts):
         for blk in range(part, n_blocks, n_parts):
             for row in range(blk * _ROWS_PER_BLOCK, min((blk + 1) * _ROWS_PER_BLOCK, m)):
-                counts[row] = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
-                                          shape, radius2, self_mode, buffer, row, capacity)
+                count = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                    shape, radius2, self_mode, buffer, row, capacity)
+                counts[row] = count
+                if run_counts.size and count <= capacity:
+                    run_counts[row] = _encode_row(buffer, row, count)
+
+
+@njit(cache=True)
+def expand_runs(start, runs):
+    """The plain list (start, index) of a run-encoded one: every run's indices in order."""
+    n = start.size - 1
+    out_start = np.zeros(n + 1, dtype=np.int64)
+    for a in range(n):
+        total = 0
+        for k in range(start[a], start[a + 1]):
+            total += run_length(runs[k])
+        out_start[a + 1] = out_start[a] + total
+    index = np.empty(out_start[n], dtype=np.int32)
+    for a in range(n):
+        c = out_start[a]
+        for k in range(start[a], start[a + 1]):
+            first = run_first(runs[k])
+            for j in range(first, first + run_length(runs[k])):
+                index[c] = j
+                c += 1
+    return out_start, index
 
 
 @njit(cache=True, parallel=True)
@@ -111,7 +184,7 @@ _CHUNK = 8192
 
 
 def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None,
-               chunk=_CHUNK, half=False):
+               chunk=_CHUNK, half=False, runs=False):
     """Neighbours of each of ``points`` among ``others`` (binned by ``other_cell_start``) within ``radius``.
 
     ``same_set``: points and others are the same array (self excluded); with ``half`` as well, each
@@ -120,12 +193,21 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     taken in chunks (8 192 by default, n/16 for smaller sets, at least 1 024), each chunk's lists
     written to a fixed-width buffer in parallel and then compacted in order (a chunk whose largest
     list overflows the buffer is redone wider).
+
+    ``runs``: run-encode each list (module docstring; a different set only) and return
+    (start, runs, pairs), ``pairs`` the number of neighbours the runs hold: the full list never
+    exists, each chunk is encoded in its buffer before it is compacted.
     """
     n = points.shape[0]
     dim = others.shape[1]
     radius2 = radius * radius
     if half and not same_set:
         raise ValueError("a half list needs points and others to be the same set")
+    if runs and same_set:
+        raise ValueError("run-encoded lists are for a different set (the boundary particles)")
+    if runs and others.shape[0] > MAX_RUN_ENCODED_POINTS:
+        raise ValueError(f"a run-encoded list holds at most {MAX_RUN_ENCODED_POINTS} points, "
+                         f"got {others.shape[0]} boundary particles")
     self_mode = (2 if half else 1) if same_set else 0
     if capacity is None:
         capacity = 64 if dim == 2 else 192  # ≈ 2 × a lattice's count at radius 2.86 dx; widened if needed
@@ -134,6 +216,7 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     start = np.zeros(n + 1, dtype=np.int64)
     index = np.zeros(0, dtype=np.int32)
     total = 0
+    pairs = 0
     # a sixteenth of the points per chunk below 131 072 points (at least 1 024): the chunk buffer
     # (3 MB at 8 192 points in 3D) was a rebuild's largest transient in small cases (62 B per
     # particle at 50 000)
@@ -141,16 +224,20 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     n_threads = get_num_threads()  # read here: a jitted get_num_threads() defeats Numba's cache
     buffer = np.empty((chunk, capacity + 1), dtype=np.int32)  # + _scan_cells' spare column
     counts = np.empty(chunk, dtype=np.int64)
+    run_counts = np.empty(chunk if runs else 0, dtype=np.int64)
     for first in range(0, n, chunk):
         last = min(first + chunk, n)
         m = last - first
         _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                    self_mode, buffer, counts, n_threads)
+                    self_mode, buffer, counts, n_threads, run_counts)
         widest = int(counts[:m].max()) if m else 0
         if widest > buffer.shape[1] - 1:
             buffer = np.empty((chunk, widest + 17), dtype=np.int32)
             _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                        self_mode, buffer, counts, n_threads)
+                        self_mode, buffer, counts, n_threads, run_counts)
+        if runs:
+            pairs += int(counts[:m].sum())
+            counts[:m] = run_counts[:m]
         ends = np.cumsum(counts[:m])
         size = int(ends[-1]) if m else 0
         if total + size > index.size:
@@ -162,6 +249,8 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
         _compact(buffer, counts[:m], ends - counts[:m] + total, index)
         start[first + 1:last + 1] = ends + total
         total += size
+    if runs:
+        return start, index[:total], pairs
     return start, index[:total]
 
 
