@@ -116,9 +116,12 @@ def main(argv=None) -> int:
     for path in overlays:
         if not path.is_file():
             ap.error(f"--case-config {path}: no such file")
+    _git("rev-parse", "--verify", f"{args.against}^{{commit}}")  # an unknown revision: one line, before any work
     import numba
     import numpy as np
 
+    if args.threads > numba.config.NUMBA_NUM_THREADS:
+        ap.error(f"--threads {args.threads}: allowed 1 to {numba.config.NUMBA_NUM_THREADS} (NUMBA_NUM_THREADS)")
     numba.set_num_threads(args.threads)
     sys.path.insert(0, str(ROOT / "src"))
     from surfsph.config import case_config, load_config

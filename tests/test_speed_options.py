@@ -350,6 +350,26 @@ def test_a_pair_in_the_neighbour_skin_adds_nothing(physics, variant):
             assert sim.max_mu.max() == 0.0
 
 
+def test_more_boundary_particles_than_a_run_holds_are_refused_in_one_line(physics, monkeypatch):
+    """The run-encoded boundary lists hold at most 2^24 boundary particles (24 bits of an int32);
+    a scene with more is a ConfigError naming the count, the limit and the remedy, before any list
+    is built.  (The limit is lowered to 2 here: 2^24 positions are 400 MB.)"""
+    from surfsph.errors import ConfigError
+    from surfsph.sph import neighbours
+
+    monkeypatch.setattr(neighbours, "MAX_RUN_ENCODED_POINTS", 2)
+    physics = dict(physics, boundary_model="particles")
+    s = SolverSettings.from_config(physics, 3, DX, depth_m=0.2, fall_height_m=0.2, still_water_level_m=0.2)
+    rho = np.full(1, 1000.0)
+    bed = np.array([[0.1, 0.2, 0.1], [0.2, 0.2, 0.1], [0.3, 0.2, 0.1]])
+    with pytest.raises(ConfigError, match=r"^3 boundary particles: .* at most 2; use physics.boundary_model: analytic"):
+        Simulation(s, np.array([[0.2, 0.2, 0.15]]), np.zeros((1, 3)), rho, rho * DX**3, bed, [0.0] * 3, [0.4] * 3,
+                   walls=Walls(planes=np.zeros((0, 6))))
+    monkeypatch.setattr(neighbours, "MAX_RUN_ENCODED_POINTS", 3)
+    Simulation(s, np.array([[0.2, 0.2, 0.15]]), np.zeros((1, 3)), rho, rho * DX**3, bed, [0.0] * 3, [0.4] * 3,
+               walls=Walls(planes=np.zeros((0, 6))))
+
+
 def test_a_boundary_particle_in_the_neighbour_skin_pushes_nothing(physics):
     """One fluid particle over one Monaghan–Kajtar boundary particle 2.05h below it (in the
     fluid–boundary list, whose radius is 2h plus half the skin, but outside the kernel's support):

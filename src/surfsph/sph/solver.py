@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import SimulationUnstable
+from ..errors import ConfigError, SimulationUnstable
 from ..provenance import cpu_shares, cpu_times
 from . import correction, forces, integrate, kernels, mirror, neighbours, shifting
 from .cells import CellGrid, sort_points
@@ -290,6 +290,12 @@ class Simulation:
                              f"(got {s.boundary_model!r}): it shapes the pre-integrated wall profile")
         # fixed boundary: sorted once, static cell structure
         fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
+        n_boundary = fb.shape[0] + (0 if moving_boundary_positions is None else
+                                    np.asarray(moving_boundary_positions).reshape(-1, d).shape[0])
+        if n_boundary > neighbours.MAX_RUN_ENCODED_POINTS:
+            raise ConfigError(f"{n_boundary} boundary particles: the run-encoded boundary lists hold at most "
+                              f"{neighbours.MAX_RUN_ENCODED_POINTS}; use physics.boundary_model: analytic "
+                              "(no boundary particles) or a coarser particle spacing")
         order, self.fixed_cell_start = sort_points(fb, self.grid)
         self.fixed_pos = np.ascontiguousarray(fb[order])
         mb = (np.zeros((0, d)) if moving_boundary_positions is None
