@@ -45,16 +45,19 @@ JITTER_DX = 0.15
 
 @njit(parallel=True)
 def contiguous_fill(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
-                    buffer, counts, n_threads, run_counts):
+                    buffer, counts, n_threads):
     """The reference schedule: ``prange`` over the chunk's rows, split by Numba into contiguous parts
-    (``n_threads`` unused; same signature and run encoding as ``neighbours._fill_chunk``)."""
+    (``n_threads`` unused; same signature and scans as ``neighbours._fill_chunk``)."""
     capacity = buffer.shape[1] - 1
     for row in prange(last - first):
-        count = neighbours._scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
-                                       shape, radius2, self_mode, buffer, row, capacity)
-        counts[row] = count
-        if run_counts.size and count <= capacity:
-            run_counts[row] = neighbours._encode_row(buffer, row, count)
+        if self_mode == 3:
+            raw = np.empty((1, 4097), dtype=np.int32)  # (a fresh scratch row per row: the reference only)
+            count = neighbours._scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                           shape, radius2, 0, raw, 0, 4096)
+            counts[row] = neighbours._encode_runs(raw, count, buffer, row, capacity)
+        else:
+            counts[row] = neighbours._scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                                 shape, radius2, self_mode, buffer, row, capacity)
 
 
 def build_case(case: str):

@@ -284,10 +284,11 @@ def test_run_encoded_list_is_the_plain_list(dim):
     radius = 0.0572
     grid = cells.CellGrid.covering(np.zeros(dim), upper, radius)
     pts = rng.uniform(0, upper, (1500 if dim == 2 else 2500, dim))
-    # random boundary points, and a lattice plane z = 0.1 at spacing radius/100 along x (rows of 200
-    # consecutive indices inside the radius of a point just above it; cells are wider than the radius,
-    # so a row is consecutive across the cells the scan visits)
-    xs = np.arange(0.0, 0.6, radius / 100)
+    # random boundary points, and a line of points z = 0.1 at spacing radius/400 along x (up to 800
+    # consecutive indices inside the radius of a point just above it, more than the fill's first
+    # scratch row holds (512: it is widened) and than one run (128: split); cells are wider than the
+    # radius, so a row is consecutive across the cells the scan visits)
+    xs = np.arange(0.0, 0.6, radius / 400)
     plane = np.zeros((xs.size, dim))
     plane[:, 0] = xs
     plane[:, dim - 1] = 0.1
@@ -317,6 +318,7 @@ def test_run_encoded_list_is_the_plain_list(dim):
                 assert not joinable.any()
         if others is plane:
             assert length.max() == 128  # the long rows were split
+            assert start.size > 1 and np.diff(start).max() > 512  # the scratch row was widened
     with pytest.raises(ValueError, match="different set"):
         neighbours.build_list(pts, pts, start_c, grid.origin_m, grid.cell_size_m, grid.shape, radius, True,
                               runs=True)

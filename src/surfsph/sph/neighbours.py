@@ -101,20 +101,31 @@ def run_length(packed):
 
 
 @njit(cache=True, inline="always")
-def _encode_row(buffer, row, count):
-    """Rewrite ``buffer[row, :count]`` (ascending) as maximal runs of consecutive indices, at most
-    128 long, in place (the runs never outnumber the entries); return the number of runs."""
+def _encode_runs(raw, count, out, row, capacity):
+    """Write ``raw[0, :count]`` (ascending indices) to ``out[row]`` as maximal runs of consecutive
+    indices, at most 128 long (first · 128 + length − 1, module docstring); return the run count,
+    exact even beyond ``capacity`` (the runs past it are counted, not stored)."""
     n_runs = 0
     k = 0
     while k < count:
-        first = buffer[row, k]
+        first = raw[0, k]
         length = 1
-        while k + length < count and length < _RUN_MAX and buffer[row, k + length] == first + length:
+        while k + length < count and length < _RUN_MAX and raw[0, k + length] == first + length:
             length += 1
-        buffer[row, n_runs] = (first << RUN_LENGTH_BITS) | (length - 1)
+        if n_runs < capacity:
+            out[row, n_runs] = (first << RUN_LENGTH_BITS) | (length - 1)
         n_runs += 1
         k += length
     return n_runs
+
+
+@njit(cache=True)
+def pairs_in_runs(runs):
+    """Σ run lengths: the neighbours a run-encoded list holds."""
+    total = 0
+    for k in range(runs.size):
+        total += run_length(runs[k])
+    return total
 
 
 #: rows of a chunk per block dealt round-robin to the threads by :func:`_fill_chunk`
@@ -123,12 +134,11 @@ _ROWS_PER_BLOCK = 64
 
 @njit(cache=True, parallel=True)
 def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2, self_mode,
-                buffer, counts, n_threads, run_counts):
-    """counts[row] = :func:`_scan_cells` of point ``first + row`` into ``buffer[row]``, for the chunk's rows.
-
-    With a non-empty ``run_counts`` each row that fits its buffer is run-encoded at once, while it is
-    in cache (:func:`_encode_row`), its run count in ``run_counts[row]``; ``counts`` stays the
-    neighbour count, which the caller's overflow test needs.
+                buffer, counts, n_threads):
+    """counts[row] = :func:`_scan_cells` of point ``first + row`` into ``buffer[row]``, for the chunk's rows
+    (``self_mode`` 3: the list of a different set run-encoded: each row is scanned into a scratch row
+    of the thread's, as wide as the longest plain list so far, and written to ``buffer`` as runs by
+    :func:`_encode_runs`, so that ``buffer`` need only be as wide as the longest run list).
 
     The rows go in blocks of 64, dealt round-robin to ``n_threads`` parts (part p: blocks p, p + P,
     ...), not as Numba's contiguous halves of the prange: along the cell order a list's cost varies
@@ -139,13 +149,22 @@ def _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size
     n_blocks = (m + _ROWS_PER_BLOCK - 1) // _ROWS_PER_BLOCK
     n_parts = min(n_threads, max(n_blocks, 1))
     for part in prange(n_parts):
+        raw_capacity = 512 if self_mode == 3 else 0
+        raw = np.empty((1, raw_capacity + 1), dtype=np.int32)
         for blk in range(part, n_blocks, n_parts):
             for row in range(blk * _ROWS_PER_BLOCK, min((blk + 1) * _ROWS_PER_BLOCK, m)):
-                count = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
-                                    shape, radius2, self_mode, buffer, row, capacity)
-                counts[row] = count
-                if run_counts.size and count <= capacity:
-                    run_counts[row] = _encode_row(buffer, row, count)
+                if self_mode == 3:
+                    count = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                        shape, radius2, 0, raw, 0, raw_capacity)
+                    if count > raw_capacity:  # a longer list than any so far: a wider scratch row, again
+                        raw_capacity = count + 64
+                        raw = np.empty((1, raw_capacity + 1), dtype=np.int32)
+                        count = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                            shape, radius2, 0, raw, 0, raw_capacity)
+                    counts[row] = _encode_runs(raw, count, buffer, row, capacity)
+                else:
+                    counts[row] = _scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
+                                              shape, radius2, self_mode, buffer, row, capacity)
 
 
 @njit(cache=True)
@@ -195,8 +214,11 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     list overflows the buffer is redone wider).
 
     ``runs``: run-encode each list (module docstring; a different set only) and return
-    (start, runs, pairs), ``pairs`` the number of neighbours the runs hold: the full list never
-    exists, each chunk is encoded in its buffer before it is compacted.
+    (start, runs, pairs), ``pairs`` the number of neighbours the runs hold.  Each row goes through a
+    scratch row as wide as the longest plain list and into the chunk buffer as runs, so neither the
+    plain list nor a chunk buffer that wide exists (a fluid particle in a corner of dx/3 walls has
+    ≈ 400 boundary neighbours, in ≈ 40 runs; the buffer widened to 400 columns was 84 B per fluid
+    particle above the steady state in the 50k dam break's rebuild).
     """
     n = points.shape[0]
     dim = others.shape[1]
@@ -208,15 +230,16 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     if runs and others.shape[0] > MAX_RUN_ENCODED_POINTS:
         raise ValueError(f"a run-encoded list holds at most {MAX_RUN_ENCODED_POINTS} points, "
                          f"got {others.shape[0]} boundary particles")
-    self_mode = (2 if half else 1) if same_set else 0
+    self_mode = (2 if half else 1) if same_set else (3 if runs else 0)
     if capacity is None:
         capacity = 64 if dim == 2 else 192  # ≈ 2 × a lattice's count at radius 2.86 dx; widened if needed
         if half:
             capacity //= 2
+        if runs:
+            capacity = 16 if dim == 2 else 48  # runs: 7–10 per fluid particle on average in 3D
     start = np.zeros(n + 1, dtype=np.int64)
     index = np.zeros(0, dtype=np.int32)
     total = 0
-    pairs = 0
     # a sixteenth of the points per chunk below 131 072 points (at least 1 024): the chunk buffer
     # (3 MB at 8 192 points in 3D) was a rebuild's largest transient in small cases (62 B per
     # particle at 50 000)
@@ -224,20 +247,16 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     n_threads = get_num_threads()  # read here: a jitted get_num_threads() defeats Numba's cache
     buffer = np.empty((chunk, capacity + 1), dtype=np.int32)  # + _scan_cells' spare column
     counts = np.empty(chunk, dtype=np.int64)
-    run_counts = np.empty(chunk if runs else 0, dtype=np.int64)
     for first in range(0, n, chunk):
         last = min(first + chunk, n)
         m = last - first
         _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                    self_mode, buffer, counts, n_threads, run_counts)
+                    self_mode, buffer, counts, n_threads)
         widest = int(counts[:m].max()) if m else 0
         if widest > buffer.shape[1] - 1:
             buffer = np.empty((chunk, widest + 17), dtype=np.int32)
             _fill_chunk(points, first, last, others, other_cell_start, origin, cell_size, shape, radius2,
-                        self_mode, buffer, counts, n_threads, run_counts)
-        if runs:
-            pairs += int(counts[:m].sum())
-            counts[:m] = run_counts[:m]
+                        self_mode, buffer, counts, n_threads)
         ends = np.cumsum(counts[:m])
         size = int(ends[-1]) if m else 0
         if total + size > index.size:
@@ -250,7 +269,7 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
         start[first + 1:last + 1] = ends + total
         total += size
     if runs:
-        return start, index[:total], pairs
+        return start, index[:total], int(pairs_in_runs(index[:total]))
     return start, index[:total]
 
 
