@@ -31,7 +31,7 @@ def test_readme_benchmark_table_is_the_rendered_jsonl():
                                   "docs/bench_solver_2026-12-21_branchless_scan.jsonl",
                                   "docs/bench_solver_2026-12-23_branchless_pairs.jsonl",
                                   "docs/bench_solver_2026-12-24_dealt_list_fill.jsonl",
-                                  "docs/bench_solver_2026-12-24_run_encoded_boundary_lists.jsonl"])
+                                  "docs/bench_solver_2026-12-24_boundary_runs_scratch_row.jsonl"])
 def test_readme_same_state_table_is_the_rendered_jsonl(path):
     """The twenty-fourth to twenty-eighth sessions' tables (both thread counts on the same steps) are
     the renderings of their files, and their 2-thread lines carry the rounds the median comes from."""
