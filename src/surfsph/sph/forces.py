@@ -898,8 +898,9 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     strength, so a potential force, at the price of a tangential component along vertical walls;
     analytic walls add it from ``wall_potential_table``, see :func:`_analytic_walls_at_depth`).
     Walls act either as particles (the fixed and moving lists, run-encoded: ``fixed_runs[k]`` holds
-    the boundary particles run_first … run_first + run_length − 1, :mod:`neighbours`) or analytically (``planes`` and the
-    bed height field with the pre-integrated profile ``wall_table``; empty arrays switch them off).
+    the boundary particles run_first … run_first + run_length − 1, :mod:`neighbours`) or
+    analytically (``planes`` and the bed height field with the pre-integrated profile
+    ``wall_table``; empty arrays switch them off).
     ρ^H_ab = ρ0[(1 + ρ0 g z_ab / B)^(1/γ) − 1] (Fourtakas et al. 2019 hydrostatic correction).
     With ``sps_lagged`` the same pass also sums the strain rate S_ij = ½(∂_j u_i + ∂_i u_j) from
     (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j and writes the SPS stress τ/ρ² and ν_t of

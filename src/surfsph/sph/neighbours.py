@@ -12,9 +12,9 @@ symmetry) holds each fluid pair once, under its lower index: b > a only.
 
 Fluid–boundary lists are *run-encoded* (``runs=True``): a fluid particle's boundary neighbours,
 boundary particles being sorted by cell and laid on lattices, come in runs of consecutive indices
-(6.3–6.4 on average in the 50k and 200k 3D dam breaks and the 0.04 m test-3 scene), and each run is one int32, ``first · 128 + (length − 1)``
-(:func:`run_first`, :func:`run_length`; runs longer than 128 are split, so at most 2^24 boundary
-particles).  A boundary particle is fixed, or moves with the piston whose displacement the guard
+(6.3–6.4 long on average in the 50k and 200k 3D dam breaks and the 0.04 m test-3 scene), and each
+run is one int32, ``first · 128 + (length − 1)`` (:func:`run_first`, :func:`run_length`; runs
+longer than 128 are split; at most 2^24 boundary particles).  A boundary particle is fixed, or moves with the piston whose displacement the guard
 counts with the fluid's, so its list needs only ``2h + skin/2``: one side moves, by at most skin/2
 in all, before the next rebuild.
 """
