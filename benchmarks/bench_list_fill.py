@@ -51,7 +51,9 @@ def contiguous_fill(points, first, last, others, other_cell_start, origin, cell_
     capacity = buffer.shape[1] - 1
     for row in prange(last - first):
         if self_mode == 3:
-            raw = np.empty((1, 4097), dtype=np.int32)  # (a fresh scratch row per row: the reference only)
+            # a fresh scratch row per row (the reference only), wide enough for any boundary list of the
+            # benchmark's cases (≈ 400 at most); a longer one would show as lists that differ
+            raw = np.empty((1, 4097), dtype=np.int32)
             count = neighbours._scan_cells(first + row, points, others, other_cell_start, origin, cell_size,
                                            shape, radius2, 0, raw, 0, 4096)
             counts[row] = neighbours._encode_runs(raw, count, buffer, row, capacity)

@@ -277,8 +277,8 @@ def test_neighbour_list_vs_brute_force(dim, same):
 def test_run_encoded_list_is_the_plain_list(dim):
     """The run-encoded boundary list (``runs=True``) holds exactly the plain list's neighbours, in the
     same order, as maximal runs of consecutive indices (no run could be merged with the next unless
-    it is 128 long), and counts them: on random points, and on a dense lattice wall whose rows of
-    consecutive indices inside the radius are longer than one run holds (split at 128)."""
+    it is 128 long), and counts them: on random points, and on a dense line of points whose lists
+    are longer than the fill's first scratch row (512, widened) and than one run (split at 128)."""
     rng = np.random.default_rng(70 + dim)
     upper = np.array([0.6, 0.4, 0.3][:dim])
     radius = 0.0572
