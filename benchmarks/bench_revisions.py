@@ -172,9 +172,25 @@ def main(argv=None) -> int:
                                          g.origin_m, g.cell_size_m, g.shape, radius, False)
                    if sim.moving_pos.shape[0] else (sim.mb_start, sim.mb_index)))
 
+    # the pair blocks of each version, from its own neighbours.symmetric_blocks: a version's kernels
+    # run as many colours as its blocks were built for (two before neighbours.PAIR_COLOURS)
+    from surfsph.sph import neighbours as working_neighbours
+
+    own_blocks = {}
+    for module in versions.values():
+        module_neighbours = sys.modules.get(module.__name__.rsplit(".", 1)[0] + ".neighbours")
+        if module_neighbours is None or not hasattr(module_neighbours, "PAIR_COLOURS"):
+            own_blocks[module] = working_neighbours.symmetric_blocks(
+                sim.ff_start, sim.ff_index, solver_module.PAIR_BLOCK_SIZE, sim.settings.pair_symmetry, 2)
+        else:
+            own_blocks[module] = module_neighbours.symmetric_blocks(
+                sim.ff_start, sim.ff_index, solver_module.PAIR_BLOCK_SIZE, sim.settings.pair_symmetry)
+    working_blocks = sim.ff_blocks
+
     def one_pass(module, options):
         solver_module.forces = module
         sim.fb_start, sim.fb_index, sim.mb_start, sim.mb_index = run_encoded if hasattr(module, "run_first") else plain
+        sim.ff_blocks = own_blocks[module]
         try:
             sim.force_pass(pos, vel, rho, **options)
         except TypeError as exc:
@@ -183,6 +199,7 @@ def main(argv=None) -> int:
         finally:
             solver_module.forces = working
             sim.fb_start, sim.fb_index, sim.mb_start, sim.mb_index = run_encoded
+            sim.ff_blocks = working_blocks
         return sim.acc.copy(), sim.drho.copy(), sim.max_mu.copy()
 
     results, first_call_s = {}, {}

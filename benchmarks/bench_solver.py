@@ -332,8 +332,10 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
                      "probe_share_of_step_at_1e5_nodes": t_sample / n_nodes * 1e5 / per_step}
         # ordered fluid–fluid pairs (a half list holds each once, for both particles) + boundary pairs
         ff_ordered = float(sim.ff_start[-1]) * (2.0 if s.pair_symmetry else 1.0)
-        # (the boundary lists are run-encoded: fb_start counts runs, fb_pairs the boundary particles)
-        boundary_pairs = float(sim.fb_pairs + sim.mb_pairs)
+        # (the boundary lists are run-encoded: fb_start counts runs, the runs' lengths the particles)
+        from surfsph.sph.neighbours import pairs_in_runs
+
+        boundary_pairs = float(pairs_in_runs(sim.fb_index) + pairs_in_runs(sim.mb_index))
         pairs = ff_ordered + boundary_pairs
         line = {
             "case": label, "dim": s.dim, "n_fluid": n,

@@ -300,10 +300,10 @@ def test_run_encoded_list_is_the_plain_list(dim):
         for capacity, chunk in ((None, 65536), (2, 97)):
             start, index = neighbours.build_list(pts, others, start_c, grid.origin_m, grid.cell_size_m,
                                                  grid.shape, radius, False, capacity=capacity, chunk=chunk)
-            r_start, runs, pairs = neighbours.build_list(pts, others, start_c, grid.origin_m, grid.cell_size_m,
+            r_start, runs = neighbours.build_list(pts, others, start_c, grid.origin_m, grid.cell_size_m,
                                                          grid.shape, radius, False, capacity=capacity,
                                                          chunk=chunk, runs=True)
-            assert pairs == start[-1] > 0
+            assert neighbours.pairs_in_runs(runs) == start[-1] > 0
             e_start, e_index = neighbours.expand_runs(r_start, runs)
             np.testing.assert_array_equal(e_start, start)
             np.testing.assert_array_equal(e_index, index)
@@ -365,8 +365,9 @@ def test_neighbour_list_outside_the_grid_and_on_the_radius(dim, half):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_half_list_and_blocks(dim):
     """Half list (pair symmetry): each pair within the radius exactly once, under its lower index, in
-    increasing order; and the two-colour blocks keep the writes of same-colour blocks apart:
-    block k writes to [start_k, reach_k) and reach_k <= start_(k+2) (neighbours.symmetric_blocks)."""
+    increasing order; and the coloured blocks keep the writes of same-colour blocks apart: block k
+    writes to [start_k, reach_k) and reach_k <= start_(k+C) for C colours (neighbours.symmetric_blocks);
+    with two colours each block is as short as the reach of the one before allows."""
     rng = np.random.default_rng(40 + dim)
     upper = np.array([0.6, 0.4, 0.3][:dim])
     radius = 0.0572
@@ -383,16 +384,63 @@ def test_half_list_and_blocks(dim):
             listed = index[start[a]:start[a + 1]]
             assert np.all(np.diff(listed) > 0) and (listed.size == 0 or listed[0] > a)
             assert set(listed.tolist()) == set(np.flatnonzero(hit[a]).tolist())
-    for min_block in (1, 16, 200):
-        blocks = neighbours.symmetric_blocks(start, index, min_block, True)
-        assert blocks[0] == 0 and blocks[-1] == pts.shape[0] and np.all(np.diff(blocks) > 0)
-        reach = [max([blocks[k + 1]] + [int(index[start[a + 1] - 1]) + 1 for a in range(blocks[k], blocks[k + 1])
-                                        if start[a + 1] > start[a]]) for k in range(blocks.size - 1)]
-        for k in range(blocks.size - 3):
-            assert reach[k] <= blocks[k + 2]
+    for n_colours in (2, 3, 4):
+        for min_block in (1, 16, 200):
+            blocks = neighbours.symmetric_blocks(start, index, min_block, True, n_colours)
+            assert blocks[0] == 0 and blocks[-1] == pts.shape[0] and np.all(np.diff(blocks) > 0)
+            reach = [max([blocks[k + 1]] + [int(index[start[a + 1] - 1]) + 1
+                                            for a in range(blocks[k], blocks[k + 1]) if start[a + 1] > start[a]])
+                     for k in range(blocks.size - 1)]
+            for k in range(blocks.size - 1 - n_colours):
+                assert reach[k] <= blocks[k + n_colours]
+            if n_colours == 2:  # the two-colour blocks as they were: each as short as the previous one's reach allows
+                n = pts.shape[0]
+                for k in range(1, blocks.size - 1):
+                    assert blocks[k + 1] == min(n, max(blocks[k] + min_block, reach[k - 1]))
+            if n_colours == neighbours.PAIR_COLOURS:  # the kernels' colouring is the default
+                assert np.array_equal(blocks, neighbours.symmetric_blocks(start, index, min_block, True))
     with pytest.raises(ValueError, match="half list"):
         neighbours.build_list(pts, pts[:10], start_c, grid.origin_m, grid.cell_size_m, grid.shape, radius,
                               False, half=True)
+
+
+def test_blocks_dealt_by_cost():
+    """neighbours.deal_blocks: each block of the colour dealt exactly once, a part's blocks in increasing
+    order, and the busiest part within Graham's (1969) bound for longest-processing-time-first,
+    4/3 − 1/(3P) of the best possible partition (found by trying every assignment); block_costs
+    counts a block's listed pairs, PARTICLE_COST per particle and run_cost per boundary-list entry."""
+    import itertools
+
+    rng = np.random.default_rng(11)
+    for trial in range(60):
+        n_blocks = int(rng.integers(1, 14))
+        cost = rng.lognormal(0.0, 0.6, n_blocks) * 1e5
+        n_colours = int(rng.integers(2, 4))
+        for colour in range(n_colours):
+            mine = list(range(colour, n_blocks, n_colours))
+            for n_threads in (1, 2, 3):
+                order, part_start = neighbours.deal_blocks(cost, colour, n_threads, n_colours)
+                n_parts = min(n_threads, max(len(mine), 1))
+                assert part_start.size == n_parts + 1 and part_start[0] == 0 and part_start[-1] == len(mine)
+                assert sorted(order.tolist()) == mine
+                loads = []
+                for p in range(n_parts):
+                    part = order[part_start[p]:part_start[p + 1]]
+                    assert np.all(np.diff(part) > 0)
+                    loads.append(cost[part].sum())
+                if not mine:
+                    continue
+                best = min(max(np.bincount(owner, weights=cost[mine], minlength=n_parts))
+                           for owner in itertools.product(range(n_parts), repeat=len(mine)))
+                assert max(loads) <= (4 / 3 - 1 / (3 * n_parts)) * best * (1 + 1e-12)
+    start = np.array([0, 3, 3, 10, 12])  # pairs per particle 3, 0, 7, 2
+    runs_a = np.array([0, 1, 1, 2, 2])
+    runs_b = np.array([0, 0, 2, 2, 5])
+    got = neighbours.block_costs(np.array([0, 1, 4]), start, runs_a, runs_b, 3.0)
+    pc = neighbours.PARTICLE_COST
+    assert np.allclose(got, [3 + pc + 3 * (1 + 0), 9 + 3 * pc + 3 * (1 + 5)])
+    got = neighbours.block_costs(np.array([0, 4]), start, start[:0], start[:0], 3.0)
+    assert np.allclose(got, [12 + 4 * pc])
 
 
 def test_max_displacement():

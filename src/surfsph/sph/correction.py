@@ -54,24 +54,24 @@ from numba import njit, prange
 
 from .forces import XX, XY, XZ, YY, YZ, ZZ, _bed_facet, _by_colour, _components, _separation, add_moment_pair
 from .integrate import bed_height
+from .neighbours import deal_pair_blocks
 from .kernels import wendland, wendland_gradient_factor
 
 CORRECTION_MODES = ("none", "kgc")
 
 
 @njit(cache=True, parallel=True)
-def _moment_blocks(colour, n_threads, positions, densities, masses, nbr_start, nbr_index, block_start,
+def _moment_blocks(colour, n_colours, n_threads, positions, densities, masses, nbr_start, nbr_index, block_start,
                    symmetric, smoothing_length, normalisation, moment, support):
     """Pair sums of M_a (6 components) and γ_a for the blocks of one colour."""
     dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
-    n_blocks = block_start.size - 1
-    n_jb = (n_blocks - colour + 1) // 2
-    n_parts = min(n_threads, max(n_jb, 1))
+    order, part_start = deal_pair_blocks(block_start, nbr_start, colour, n_colours, n_threads)
+    n_parts = part_start.size - 1
     for part in prange(n_parts):
-        for jb in range(part, n_jb, n_parts):
-            blk = 2 * jb + colour
+        for q in range(part_start[part], part_start[part + 1]):
+            blk = order[q]
             for a in range(block_start[blk], block_start[blk + 1]):
                 xa, ya, za = _components(positions, a, dim)
                 vol_a = masses[a] / densities[a]
@@ -355,7 +355,7 @@ def _apply(c, a, b, gx, gy, gz):
 
 
 @njit(cache=True, parallel=True)
-def _increment_blocks(colour, n_threads, positions, velocities, densities, masses, pressure_over_rho2,
+def _increment_blocks(colour, n_colours, n_threads, positions, velocities, densities, masses, pressure_over_rho2,
                       nbr_start, nbr_index, block_start, symmetric, smoothing_length, normalisation,
                       correction, acceleration, density_rate):
     """Pair sums of :func:`add_corrected_increments` for the blocks of one colour."""
@@ -363,12 +363,11 @@ def _increment_blocks(colour, n_threads, positions, velocities, densities, masse
     zi = dim - 1
     h = smoothing_length
     support2 = 4.0 * h * h
-    n_blocks = block_start.size - 1
-    n_jb = (n_blocks - colour + 1) // 2
-    n_parts = min(n_threads, max(n_jb, 1))
+    order, part_start = deal_pair_blocks(block_start, nbr_start, colour, n_colours, n_threads)
+    n_parts = part_start.size - 1
     for part in prange(n_parts):
-        for jb in range(part, n_jb, n_parts):
-            blk = 2 * jb + colour
+        for q in range(part_start[part], part_start[part + 1]):
+            blk = order[q]
             for a in range(block_start[blk], block_start[blk + 1]):
                 xa, ya, za = _components(positions, a, dim)
                 ua, va, wa = _components(velocities, a, dim)

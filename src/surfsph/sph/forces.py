@@ -24,7 +24,7 @@ from .integrate import _bed_facet  # (correction.py and shifting.py import it fr
 from .integrate import max_row_norm_squared
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
 from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, pair_walls, wall_candidates
-from .neighbours import run_first, run_length
+from .neighbours import BOUNDARY_RUN_COST, PAIR_COLOURS, block_costs, deal_blocks, deal_pair_blocks, run_first, run_length
 
 # indices into the 6-component symmetric tensor storage (n, 6)
 XX, XY, XZ, YY, YZ, ZZ = 0, 1, 2, 3, 4, 5
@@ -148,33 +148,37 @@ def _finish_sps_rows(stress_over_rho2, densities, dim, cs_delta2, ci_delta2, edd
 
 
 def _by_colour(block_kernel, args):
-    """Run ``block_kernel(colour, n_threads, *args)`` for the even blocks, then the odd ones.
+    """Run ``block_kernel(colour, n_colours, n_threads, *args)`` for the blocks of colour 0, then 1, ...
+    (neighbours.PAIR_COLOURS of them; :func:`neighbours.symmetric_blocks`).
 
-    Inside a kernel each thread takes one part, the blocks of a colour dealt round-robin (part p
-    runs blocks p, p + P, p + 2P, ... of P = numba.get_num_threads()): block costs vary smoothly
-    along the cell order (deep water offshore, a thin layer on the beach), so every part gets the
-    same mix, and blocks 2j and 2j + 1 (which the even block writes into) run on the same thread.
-    Numba's own split of a prange is contiguous and ignored ``set_parallel_chunksize`` here: on the
-    0.04 m scene its halves held 70 % and 30 % of the pair work (2 threads: ×1.3 instead of ×2)."""
+    Inside a kernel each thread takes one part, the blocks of a colour dealt by their estimated cost
+    (:func:`neighbours.deal_blocks`: listed pairs, particles and boundary runs; longest first, each
+    to the part with the least work).  With a half list a block holds the reach of the blocks
+    before it, about one slab of cells over the colours but one, so a small scene has few blocks
+    a colour: the 50k dam break six (two colours), whose round-robin dealing (part p: blocks p,
+    p + P, ...) left the two threads 12–14 % apart.  Numba's own split of a prange is contiguous
+    and ignored ``set_parallel_chunksize`` here: on the 0.04 m scene its halves held 70 % and 30 %
+    of the pair work (2 threads: ×1.3 instead of ×2)."""
     n_threads = get_num_threads()  # read here: a jitted get_num_threads() defeats Numba's cache
-    block_kernel(0, n_threads, *args)
-    block_kernel(1, n_threads, *args)
+    # the colour count goes in as an argument, not a global: Numba's cache of a kernel here would
+    # keep an old value of neighbours.PAIR_COLOURS (it tracks this file's changes, not that one's)
+    for colour in range(PAIR_COLOURS):
+        block_kernel(colour, PAIR_COLOURS, n_threads, *args)
 
 
 @njit(cache=True, parallel=True)
-def _sps_blocks(colour, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
+def _sps_blocks(colour, n_colours, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
                 symmetric, smoothing_length, normalisation, strain, with_moment, moment, support):
     """Strain-rate sums of :func:`sps_stress` for the blocks of one colour (and, with ``with_moment``,
     the gradient correction's moment and Shepard sums of the same pairs)."""
     dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
-    n_blocks = block_start.size - 1
-    n_jb = (n_blocks - colour + 1) // 2
-    n_parts = min(n_threads, max(n_jb, 1))
-    for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
-        for jb in range(part, n_jb, n_parts):
-            blk = 2 * jb + colour
+    order, part_start = deal_pair_blocks(block_start, nbr_start, colour, n_colours, n_threads)
+    n_parts = part_start.size - 1
+    for part in prange(n_parts):  # one part per thread, blocks dealt by cost (see _by_colour)
+        for q in range(part_start[part], part_start[part + 1]):
+            blk = order[q]
             for a in range(block_start[blk], block_start[blk + 1]):
                 xa, ya, za = _components(positions, a, dim)
                 ua, va, wa = _components(velocities, a, dim)
@@ -411,6 +415,27 @@ def _boundary_force(xa, ya, za, bpos, k, dim, h, coefficient):
 
 
 @njit(cache=True, inline="always")
+def _add_boundary_runs(ax, ay, az, xa, ya, za, bpos, start, runs, a, dim, h, coefficient, at_wall,
+                       boundary_scale, still_water_level, depth_floor):
+    """(ax, ay, az) + Σ_k f_ak over the boundary particles of a's runs (a run-encoded list,
+    :mod:`neighbours`), f_ak from :func:`_boundary_force`, added one particle at a time in list
+    order.  K/β = ``coefficient``, or with ``at_wall`` each particle's own
+    boundary_scale · max(SWL − z_k, depth_floor) (forces.interactions' ``boundary_depth_at_wall``)."""
+    zi = dim - 1
+    for k in range(start[a], start[a + 1]):
+        first = run_first(runs[k])
+        for j in range(first, first + run_length(runs[k])):
+            c = coefficient
+            if at_wall:
+                c = boundary_scale * max(still_water_level - bpos[j, zi], depth_floor)
+            fx, fy, fz = _boundary_force(xa, ya, za, bpos, j, dim, h, c)
+            ax += fx
+            ay += fy
+            az += fz
+    return ax, ay, az
+
+
+@njit(cache=True, inline="always")
 def _plane_distance(xa, ya, za, planes, p, dim):
     """Distance of (xa, ya, za) from plane p (point, unit normal into the fluid) and the normal."""
     if dim == 3:
@@ -624,7 +649,7 @@ def _fluid_pairs(a, lists, state_a, constants, outputs, dim, symmetric, use_sps,
 
 
 @njit(cache=True, parallel=True, fastmath=_FAST_MATH)
-def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, block_start, symmetric,
+def _interaction_blocks(colour, n_colours, n_threads, record, dim, nbr_start, nbr_index, block_start, symmetric,
                         fixed_boundary_positions, fixed_start, fixed_runs,
                         moving_boundary_positions, moving_start, moving_runs,
                         planes, bed_heights, bed_origin_x, bed_origin_y, bed_spacing, wall_table, wall_step,
@@ -634,7 +659,7 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                         still_water_level, boundary_depth_floor, boundary_depth_at_wall, wall_potential_table,
                         cell_column, cell_origin, cell_size, images, image_frame, image_planes, image_has_bed,
                         image_hydro, image_no_slip, acceleration, density_rate, max_mu, strain_out):
-    """The pair sums of :func:`interactions` for the blocks of one colour (0 even, 1 odd).
+    """The pair sums of :func:`interactions` for the blocks of one colour.
 
     Every record value is read into a float64 (``float(...)``): a single-precision record is
     storage only, the arithmetic stays double."""
@@ -655,9 +680,10 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
     ox = cell_origin[0]
     oy = cell_origin[1] if dim == 3 else 0.0
     oz = cell_origin[dim - 1]
-    n_blocks = block_start.size - 1
-    n_jb = (n_blocks - colour + 1) // 2
-    n_parts = min(n_threads, max(n_jb, 1))
+    # blocks dealt by their fluid pairs and boundary runs (neighbours.deal_blocks)
+    order, part_start = deal_blocks(block_costs(block_start, nbr_start, fixed_start, moving_start, BOUNDARY_RUN_COST),
+                                    colour, n_threads, n_colours)
+    n_parts = part_start.size - 1
     support = 2.0 * h
     n_image_planes = image_planes.shape[0]
     image_constants = (h, support, support2, eta2, grad_scale, visc4, use_av, artificial_viscosity_alpha,
@@ -672,13 +698,13 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
     # any other set runs the general copy (issue 7; benchmarks/bench_revisions.py, README "Cost")
     lean = symmetric and use_sps and not use_av and not use_delta and not cell_relative
     lean_av = symmetric and not use_sps and use_av and not use_delta and not cell_relative
-    for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
+    for part in prange(n_parts):  # one part per thread, blocks dealt by cost (see _by_colour)
         # the mirror images' scratch: a pair's walls, which of them are orthogonal, a's candidate planes
         wall = np.empty((MAX_PAIR_WALLS, 6))
         ortho = np.empty((MAX_PAIR_WALLS, MAX_PAIR_WALLS), dtype=np.bool_)
         cand = np.empty(max(n_image_planes, 1), dtype=np.int64)
-        for jb in range(part, n_jb, n_parts):
-            blk = 2 * jb + colour
+        for q in range(part_start[part], part_start[part + 1]):
+            blk = order[q]
             for a in range(block_start[blk], block_start[blk + 1]):
                 xa = float(record[a, R_X])
                 ya = float(record[a, R_Y])
@@ -783,63 +809,34 @@ def _interaction_blocks(colour, n_threads, record, dim, nbr_start, nbr_index, bl
                     xa += ox + cxa * cell_size
                     ya += oy + cya * cell_size
                     za += oz + cza * cell_size
-                if boundary_depth_at_wall:
-                    # K from each boundary particle's own depth: a potential force (forces.interactions)
-                    for k in range(fixed_start[a], fixed_start[a + 1]):
-                        first = run_first(fixed_runs[k])
-                        for j in range(first, first + run_length(fixed_runs[k])):
-                            kb = boundary_scale * max(still_water_level - fixed_boundary_positions[j, zi],
-                                                      boundary_depth_floor)
-                            fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, j, dim, h, kb)
-                            ax += fx
-                            ay += fy
-                            az += fz
-                    for k in range(moving_start[a], moving_start[a + 1]):
-                        first = run_first(moving_runs[k])
-                        for j in range(first, first + run_length(moving_runs[k])):
-                            kb = boundary_scale * max(still_water_level - moving_boundary_positions[j, zi],
-                                                      boundary_depth_floor)
-                            fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, j, dim, h, kb)
-                            ax += fx
-                            ay += fy
-                            az += fz
-                    if wall_table.size > 1:
+                # K from each boundary particle's own depth with boundary_depth_at_wall (a potential
+                # force, forces.interactions), else one K/β for all of a's
+                k_over_beta = 0.0
+                if not boundary_depth_at_wall:
+                    if boundary_uniform_depth > 0.0:
+                        k_over_beta = boundary_scale * boundary_uniform_depth
+                    else:
+                        k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
+                ax, ay, az = _add_boundary_runs(ax, ay, az, xa, ya, za, fixed_boundary_positions, fixed_start,
+                                                fixed_runs, a, dim, h, k_over_beta, boundary_depth_at_wall,
+                                                boundary_scale, still_water_level, boundary_depth_floor)
+                ax, ay, az = _add_boundary_runs(ax, ay, az, xa, ya, za, moving_boundary_positions, moving_start,
+                                                moving_runs, a, dim, h, k_over_beta, boundary_depth_at_wall,
+                                                boundary_scale, still_water_level, boundary_depth_floor)
+                if wall_table.size > 1:
+                    if boundary_depth_at_wall:
                         fx, fy, fz = _analytic_walls_at_depth(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
                                                               bed_origin_y, bed_spacing, wall_table,
                                                               wall_potential_table, wall_step, 2.0 * h,
                                                               boundary_scale, still_water_level,
                                                               boundary_depth_floor)
-                        ax += fx
-                        ay += fy
-                        az += fz
-                else:
-                    if boundary_uniform_depth > 0.0:
-                        k_over_beta = boundary_scale * boundary_uniform_depth
                     else:
-                        k_over_beta = boundary_scale * max(still_water_level - za, boundary_depth_floor)
-                    for k in range(fixed_start[a], fixed_start[a + 1]):
-                        first = run_first(fixed_runs[k])
-                        for j in range(first, first + run_length(fixed_runs[k])):
-                            fx, fy, fz = _boundary_force(xa, ya, za, fixed_boundary_positions, j, dim, h,
-                                                         k_over_beta)
-                            ax += fx
-                            ay += fy
-                            az += fz
-                    for k in range(moving_start[a], moving_start[a + 1]):
-                        first = run_first(moving_runs[k])
-                        for j in range(first, first + run_length(moving_runs[k])):
-                            fx, fy, fz = _boundary_force(xa, ya, za, moving_boundary_positions, j, dim, h,
-                                                         k_over_beta)
-                            ax += fx
-                            ay += fy
-                            az += fz
-                    if wall_table.size > 1:
                         fx, fy, fz = _analytic_walls(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
                                                      bed_origin_y, bed_spacing, wall_table, wall_step, 2.0 * h,
                                                      k_over_beta)
-                        ax += fx
-                        ay += fy
-                        az += fz
+                    ax += fx
+                    ay += fy
+                    az += fz
                 az -= gravity
                 acceleration[a, 0] += ax
                 if dim == 3:
@@ -935,18 +932,17 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
 
 
 @njit(cache=True, parallel=True)
-def _shepard_blocks(colour, n_threads, positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
+def _shepard_blocks(colour, n_colours, n_threads, positions, densities, masses, nbr_start, nbr_index, block_start, symmetric,
                     smoothing_length, normalisation, numerator, denominator):
     """Pair sums of :func:`shepard_filter` for the blocks of one colour."""
     dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
-    n_blocks = block_start.size - 1
-    n_jb = (n_blocks - colour + 1) // 2
-    n_parts = min(n_threads, max(n_jb, 1))
-    for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see _by_colour)
-        for jb in range(part, n_jb, n_parts):
-            blk = 2 * jb + colour
+    order, part_start = deal_pair_blocks(block_start, nbr_start, colour, n_colours, n_threads)
+    n_parts = part_start.size - 1
+    for part in prange(n_parts):  # one part per thread, blocks dealt by cost (see _by_colour)
+        for q in range(part_start[part], part_start[part + 1]):
+            blk = order[q]
             for a in range(block_start[blk], block_start[blk + 1]):
                 xa, ya, za = _components(positions, a, dim)
                 m_a = masses[a]

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-from .cells import linear_cell_index
+from .cells import counting_sort, linear_cell_index
 from .integrate import max_row_distance_squared
 
 
@@ -213,8 +213,8 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     written to a fixed-width buffer in parallel and then compacted in order (a chunk whose largest
     list overflows the buffer is redone wider).
 
-    ``runs``: run-encode each list (module docstring; a different set only) and return
-    (start, runs, pairs), ``pairs`` the number of neighbours the runs hold.  Each row goes through a
+    ``runs``: run-encode each list (module docstring; a different set only): (start, runs), the
+    neighbours they hold counted by :func:`pairs_in_runs`.  Each row goes through a
     scratch row as wide as the longest plain list and into the chunk buffer as runs, so neither the
     plain list nor a chunk buffer that wide exists (a fluid particle in a corner of dx/3 walls has
     ≈ 400 boundary neighbours, in ≈ 40 runs; the buffer widened to 400 columns was 84 B per fluid
@@ -268,39 +268,112 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
         _compact(buffer, counts[:m], ends - counts[:m] + total, index)
         start[first + 1:last + 1] = ends + total
         total += size
-    if runs:
-        return start, index[:total], int(pairs_in_runs(index[:total]))
     return start, index[:total]
 
 
+#: colours of the pair-symmetric block loops (symmetric_blocks, deal_blocks, forces._by_colour)
+PAIR_COLOURS = 3
+
+
 @njit(cache=True)
-def symmetric_blocks(start, index, min_block_size, half):
-    """Particle blocks [block_start[k], block_start[k + 1]) for the two-colour pair-symmetric loops.
+def symmetric_blocks(start, index, min_block_size, half, n_colours=PAIR_COLOURS):
+    """Particle blocks [block_start[k], block_start[k + 1]) for the coloured pair-symmetric loops.
 
     A kernel that adds pair (a, b) to both particles writes to [block_start[k], reach_k) from
-    block k, with reach_k = 1 + the largest neighbour index listed by its particles.  Blocks are
-    grown (from ``min_block_size``) until every block k + 1 ends at or beyond reach_k, so blocks
-    k and k + 2 never write the same particle: all even blocks can run at once, then all odd
-    ones.  The blocks depend on the list only, not on the thread count, so the sums (and results)
-    are the same for any number of threads.  For a full list (``half`` false) nothing is written
-    to b and blocks are plain runs of ``min_block_size``.
+    block k, with reach_k = 1 + the largest neighbour index listed by its particles.  Block k is
+    colour k mod C (C = ``n_colours`` ≥ 2), and blocks k + 1 … k + C − 1 together end at or beyond
+    reach_k, so blocks k and k + C never write the same particle: all blocks of colour 0 can run at
+    once, then those of colour 1, and so on.  With a half list the reach runs one slab of cells
+    (the cell order's slowest axis) past a block, so a block is grown from ``min_block_size`` to at
+    least 1/(C − 1) of the distance to the reach of the block before it, and to that reach at
+    block k + C − 1: slab-thick blocks with two colours, half-slab ones with three.  The blocks
+    depend on the list only, not on the thread count, so the sums (and results) are the same for
+    any number of threads.  For a full list (``half`` false) nothing is written to b and blocks
+    are plain runs of ``min_block_size``.
     """
     n = start.size - 1
     out = [0]
+    reaches = [0]  # reaches[k + 1] = reach of block k
     s = 0
-    previous_reach = 0
     while s < n:
         e = min(n, s + min_block_size)
         if half:
-            e = min(n, max(e, previous_reach))
+            k = len(out) - 1  # this block's number
+            if k >= 1:
+                e = max(e, s + (reaches[k] - s) // (n_colours - 1))
+            if k >= n_colours - 1:
+                e = max(e, reaches[k - n_colours + 2])
+            e = min(n, e)
             reach = e
             for a in range(s, e):
                 if start[a + 1] > start[a]:
                     reach = max(reach, index[start[a + 1] - 1] + 1)
-            previous_reach = reach
+            reaches.append(reach)
         out.append(e)
         s = e
     return np.asarray(out, dtype=np.int64)
+
+
+#: the cost of a block in the dealing below: its listed pairs, plus this many pairs per particle
+#: (the particle's own loads and stores); a run of a boundary list counts BOUNDARY_RUN_COST pairs
+#: (6.3–6.4 boundary particles a run, each a lighter term than a fluid pair written to both sides)
+PARTICLE_COST = 4.0
+BOUNDARY_RUN_COST = 3.0
+
+
+@njit(cache=True)
+def block_costs(block_start, start, other_start_a, other_start_b, run_cost):
+    """Estimated work of each block: ``start``'s pairs in it + PARTICLE_COST per particle +
+    ``run_cost`` per entry of the (run-encoded) lists ``other_start_a`` and ``other_start_b``
+    (either ignored unless it has a row per particle, like ``start``)."""
+    n_blocks = block_start.size - 1
+    cost = np.empty(n_blocks)
+    use_a = other_start_a.size == start.size
+    use_b = other_start_b.size == start.size
+    for k in range(n_blocks):
+        lo = block_start[k]
+        hi = block_start[k + 1]
+        c = float(start[hi] - start[lo]) + PARTICLE_COST * (hi - lo)
+        if use_a:
+            c += run_cost * (other_start_a[hi] - other_start_a[lo])
+        if use_b:
+            c += run_cost * (other_start_b[hi] - other_start_b[lo])
+        cost[k] = c
+    return cost
+
+
+@njit(cache=True)
+def deal_blocks(cost, colour, n_threads, n_colours):
+    """The blocks of one colour (k = colour, colour + C, ...) dealt to at most ``n_threads`` parts.
+
+    Longest processing time first (Graham 1969: the busiest part within 4/3 − 1/(3P) of the best
+    possible): blocks by decreasing ``cost``, each to the part with the least so far; each part then
+    runs its blocks in increasing order.  Returns (order, part_start): part p runs blocks
+    order[part_start[p]:part_start[p + 1]].  Which thread runs a block does not change any sum
+    (a block's particles run in order, blocks of one colour never write the same particle), so the
+    results stay the same for any thread count.
+    """
+    n_blocks = cost.size
+    n_colour = max((n_blocks - colour + n_colours - 1) // n_colours, 0)
+    n_parts = min(n_threads, max(n_colour, 1))
+    blocks = np.empty(n_colour, dtype=np.int64)
+    for j in range(n_colour):
+        blocks[j] = n_colours * j + colour
+    by_cost = blocks[np.argsort(-cost[blocks], kind="mergesort")]  # stable: ties keep the cell order
+    load = np.zeros(n_parts)
+    owner = np.empty(n_colour, dtype=np.int64)
+    for blk in by_cost:
+        p = int(np.argmin(load))
+        load[p] += cost[blk]
+        owner[(blk - colour) // n_colours] = p
+    by_part, part_start = counting_sort(owner, n_parts)  # stable: increasing block order within a part
+    return blocks[by_part], part_start
+
+
+@njit(cache=True)
+def deal_pair_blocks(block_start, start, colour, n_colours, n_threads):
+    """:func:`deal_blocks` with the costs of one list's pairs (and its particles) alone."""
+    return deal_blocks(block_costs(block_start, start, start[:0], start[:0], 0.0), colour, n_threads, n_colours)
 
 
 def max_displacement(positions, reference_positions) -> float:

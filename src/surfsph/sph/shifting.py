@@ -41,6 +41,7 @@ from numba import njit, prange
 
 from .correction import complement_at
 from .forces import _bed_facet, _by_colour, _components, _separation
+from .neighbours import deal_pair_blocks
 from .kernels import wendland_gradient_factor
 
 #: physics.shifting.mode
@@ -60,7 +61,7 @@ def _add_gradients(grad_v, grad_rho, i, weight, du, dr, rx, ry, rz):
 
 
 @njit(cache=True, parallel=True)
-def _gradient_blocks(colour, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index,
+def _gradient_blocks(colour, n_colours, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index,
                      block_start, symmetric, smoothing_length, normalisation, with_velocity, grad_c, divergence,
                      grad_v, grad_rho):
     """∇C_a and ∇·r_a (and, with ``with_velocity``, ∇v_a and ∇ρ_a) of the module docstring over
@@ -68,12 +69,11 @@ def _gradient_blocks(colour, n_threads, positions, velocities, densities, masses
     dim = positions.shape[1]
     h = smoothing_length
     support2 = 4.0 * h * h
-    n_blocks = block_start.size - 1
-    n_jb = (n_blocks - colour + 1) // 2
-    n_parts = min(n_threads, max(n_jb, 1))
-    for part in prange(n_parts):  # one part per thread, blocks dealt round-robin (see forces._by_colour)
-        for jb in range(part, n_jb, n_parts):
-            blk = 2 * jb + colour
+    order, part_start = deal_pair_blocks(block_start, nbr_start, colour, n_colours, n_threads)
+    n_parts = part_start.size - 1
+    for part in prange(n_parts):  # one part per thread, blocks dealt by cost (see forces._by_colour)
+        for q in range(part_start[part], part_start[part + 1]):
+            blk = order[q]
             for a in range(block_start[blk], block_start[blk + 1]):
                 xa, ya, za = _components(positions, a, dim)
                 ua, va, wa = _components(velocities, a, dim)

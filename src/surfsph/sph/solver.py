@@ -434,9 +434,8 @@ class Simulation:
         # boundary lists: run-encoded, and 2h + skin/2 is enough (neighbours module docstring: only
         # the fluid side moves, or the piston whose displacement _needs_rebuild adds to the fluid's)
         boundary_radius = s.support_radius_m + 0.5 * s.neighbour_skin_m
-        self.fb_pairs = self.mb_pairs = 0
         if self.fixed_pos.shape[0]:
-            self.fb_start, self.fb_index, self.fb_pairs = neighbours.build_list(
+            self.fb_start, self.fb_index = neighbours.build_list(
                 self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape,
                 boundary_radius, False, runs=True)
         else:  # no boundary particles (analytic or mirror walls): the cell scan would find nothing
@@ -446,7 +445,7 @@ class Simulation:
             morder, mcs = sort_points(self.moving_pos, g)
             self.moving_base = np.ascontiguousarray(self.moving_base[morder])
             self.moving_pos = np.ascontiguousarray(self.moving_pos[morder])
-            self.mb_start, self.mb_index, self.mb_pairs = neighbours.build_list(
+            self.mb_start, self.mb_index = neighbours.build_list(
                 self.pos, self.moving_pos, mcs, g.origin_m, g.cell_size_m, g.shape, boundary_radius, False,
                 runs=True)
             self._moving_at_rebuild = self.moving_pos[0].copy()
