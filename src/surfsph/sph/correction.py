@@ -54,8 +54,8 @@ from numba import njit, prange
 
 from .forces import XX, XY, XZ, YY, YZ, ZZ, _bed_facet, _by_colour, _components, _separation, add_moment_pair
 from .integrate import bed_height
-from .neighbours import deal_pair_blocks
 from .kernels import wendland, wendland_gradient_factor
+from .neighbours import deal_pair_blocks
 
 CORRECTION_MODES = ("none", "kgc")
 

@@ -41,8 +41,8 @@ from numba import njit, prange
 
 from .correction import complement_at
 from .forces import _bed_facet, _by_colour, _components, _separation
-from .neighbours import deal_pair_blocks
 from .kernels import wendland_gradient_factor
+from .neighbours import deal_pair_blocks
 
 #: physics.shifting.mode
 SHIFTING_MODES = ("none", "fickian", "fickian_corrected")
