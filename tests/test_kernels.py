@@ -419,7 +419,7 @@ def test_blocks_dealt_by_cost():
         for colour in range(n_colours):
             mine = list(range(colour, n_blocks, n_colours))
             for n_threads in (1, 2, 3):
-                order, part_start = neighbours.deal_blocks(cost, colour, n_threads, n_colours)
+                order, part_start = neighbours.deal_blocks(cost, colour, n_colours, n_threads)
                 n_parts = min(n_threads, max(len(mine), 1))
                 assert part_start.size == n_parts + 1 and part_start[0] == 0 and part_start[-1] == len(mine)
                 assert sorted(order.tolist()) == mine

@@ -156,7 +156,7 @@ def _by_colour(block_kernel, args):
     to the part with the least work).  With a half list a block holds the reach of the blocks
     before it, about one slab of cells over the colours but one, so a small scene has few blocks
     a colour: the 50k dam break six (two colours), whose round-robin dealing (part p: blocks p,
-    p + P, ...) left the two threads 12–14 % apart.  Numba's own split of a prange is contiguous
+    p + P, ...) left the busier thread 13–16 % above an even split.  Numba's own split of a prange is contiguous
     and ignored ``set_parallel_chunksize`` here: on the 0.04 m scene its halves held 70 % and 30 %
     of the pair work (2 threads: ×1.3 instead of ×2)."""
     n_threads = get_num_threads()  # read here: a jitted get_num_threads() defeats Numba's cache
@@ -682,7 +682,7 @@ def _interaction_blocks(colour, n_colours, n_threads, record, dim, nbr_start, nb
     oz = cell_origin[dim - 1]
     # blocks dealt by their fluid pairs and boundary runs (neighbours.deal_blocks)
     order, part_start = deal_blocks(block_costs(block_start, nbr_start, fixed_start, moving_start, BOUNDARY_RUN_COST),
-                                    colour, n_threads, n_colours)
+                                    colour, n_colours, n_threads)
     n_parts = part_start.size - 1
     support = 2.0 * h
     n_image_planes = image_planes.shape[0]

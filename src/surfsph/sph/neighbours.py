@@ -343,7 +343,7 @@ def block_costs(block_start, start, other_start_a, other_start_b, run_cost):
 
 
 @njit(cache=True)
-def deal_blocks(cost, colour, n_threads, n_colours):
+def deal_blocks(cost, colour, n_colours, n_threads):
     """The blocks of one colour (k = colour, colour + C, ...) dealt to at most ``n_threads`` parts.
 
     Longest processing time first (Graham 1969: the busiest part within 4/3 − 1/(3P) of the best
@@ -373,7 +373,7 @@ def deal_blocks(cost, colour, n_threads, n_colours):
 @njit(cache=True)
 def deal_pair_blocks(block_start, start, colour, n_colours, n_threads):
     """:func:`deal_blocks` with the costs of one list's pairs (and its particles) alone."""
-    return deal_blocks(block_costs(block_start, start, start[:0], start[:0], 0.0), colour, n_threads, n_colours)
+    return deal_blocks(block_costs(block_start, start, start[:0], start[:0], 0.0), colour, n_colours, n_threads)
 
 
 def max_displacement(positions, reference_positions) -> float:
