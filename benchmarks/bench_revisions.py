@@ -186,21 +186,38 @@ def main(argv=None) -> int:
             own_blocks[module] = module_neighbours.symmetric_blocks(
                 sim.ff_start, sim.ff_index, solver_module.PAIR_BLOCK_SIZE, sim.settings.pair_symmetry)
     working_blocks = sim.ff_blocks
+    if sim.settings.sps_enabled and sim.settings.sps_coupling != "lagged":
+        sim._sps_prepass(pos, vel, rho)  # τ of this state (the rebuild above cleared the record's τ)
+
+    # a version before forces.EDDY_VISCOSITY_SLICES wants arrays per particle: max μ (n), the empty
+    # boundary lists' starts (n + 1), and τ in an array of its own (it copies τ into the record)
+    n = sim.n_fluid
+    working_arrays = (sim.max_mu, sim.tau, sim._tau_in_record)
+    per_particle = (np.zeros(n), np.ascontiguousarray(sim.stress_over_rho2) if sim._tau_in_record else sim.tau, False)
+    no_entries = np.zeros(n + 1, dtype=np.int64)
 
     def one_pass(module, options):
         solver_module.forces = module
         sim.fb_start, sim.fb_index, sim.mb_start, sim.mb_index = run_encoded if hasattr(module, "run_first") else plain
+        if not hasattr(module, "EDDY_VISCOSITY_SLICES"):
+            sim.max_mu, sim.tau, sim._tau_in_record = per_particle
+            if sim.fb_index.size == 0:
+                sim.fb_start = no_entries
+            if sim.mb_index.size == 0:
+                sim.mb_start = no_entries
         sim.ff_blocks = own_blocks[module]
         try:
             sim.force_pass(pos, vel, rho, **options)
+            # the time step reads the largest μ: per particle in older versions, per thread now
+            return sim.acc.copy(), sim.drho.copy(), np.array([sim.max_mu.max()])
         except TypeError as exc:
             raise SystemExit(f"bench_revisions: the revision's kernels do not take this tree's arguments "
                              f"({exc}); compare revisions with the same forces.interactions") from None
         finally:
             solver_module.forces = working
             sim.fb_start, sim.fb_index, sim.mb_start, sim.mb_index = run_encoded
+            sim.max_mu, sim.tau, sim._tau_in_record = working_arrays
             sim.ff_blocks = working_blocks
-        return sim.acc.copy(), sim.drho.copy(), sim.max_mu.copy()
 
     results, first_call_s = {}, {}
     for version, module in versions.items():  # compiles (or loads from cache) every variant first

@@ -127,8 +127,9 @@ def test_rebuild_holds_little_memory_beyond_the_steady_arrays(physics, make_damb
     arrays the run holds anyway, the sort's cell index and order (8 + 8 B per particle), the cell
     starts and the list build's chunk buffer (n/16 points × 96 × 4 B = 24 B per particle below
     131 072 points), which it takes while the old lists are freed: its high-water mark stays within
-    48 B per particle of the resident set before it (3D, 48 000 particles, SPS on: τ is 48 B per
-    particle).  Measured with the kernel's peak-RSS reset (/proc/self/clear_refs, Linux): 24–35 B
+    48 B per particle of the resident set before it (3D, 48 000 particles, SPS on with the lagged
+    coupling, which keeps τ in an array of its own: 48 B per particle, the largest array reordered;
+    the pre-pass's τ lives in the record, rewritten after a rebuild).  Measured with the kernel's peak-RSS reset (/proc/self/clear_refs, Linux): 24–35 B
     per particle in five runs.  The reorder once gathered through ``np.take(..., out=)`` in its default mode, which
     buffers ``out`` (a whole copy of τ at once; measured 54 B per particle), and the chunk buffer
     was 3 MB whatever the size (measured 69 B per particle)."""
@@ -137,8 +138,9 @@ def test_rebuild_holds_little_memory_beyond_the_steady_arrays(physics, make_damb
     if not os.path.exists("/proc/self/clear_refs"):
         pytest.skip("needs Linux /proc/self/clear_refs")
     physics["boundary_model"] = "analytic"
+    physics["sps"]["coupling"] = "lagged"
     sim = make_dambreak(physics, a_over_dx=20, dim=3, width_a=3.0)
-    assert sim.settings.sps_enabled and sim.tau.shape[0] == sim.n_fluid
+    assert sim.settings.sps_enabled and sim.tau.shape == (sim.n_fluid, 6)
     for _ in range(3):  # every work array written (resident) before measuring
         sim.begin_step()
         sim.advance(1e9)

@@ -180,6 +180,28 @@ def test_lagged_sps_equals_prepass_on_the_same_state(physics, make_dambreak):
     np.testing.assert_allclose(acc_lagged, sim.acc, rtol=1e-10, atol=1e-10)
 
 
+def test_prepass_stress_in_the_record_gives_the_separate_arrays_results(physics, make_dambreak):
+    """The default SPS pre-pass writes τ/ρ² into the float64 record's τ columns and keeps only the
+    slices' largest ν_t (solver.Simulation.stress_over_rho2); the same state evaluated with τ in
+    an (n, 6) array of its own, copied into the record, and ν_t per particle gives bitwise the same
+    accelerations, density rates, τ/ρ², largest ν_t and largest μ (the same arithmetic in the same
+    order: a difference would be a bug)."""
+    sim = make_dambreak(physics, a_over_dx=10, velocity=(0.3, -0.2))
+    for _ in range(3):
+        sim.begin_step()
+        sim.advance(1.0)
+    n = sim.n_fluid
+    assert sim._tau_in_record and sim.tau.shape == (0, 6) and sim.nu_t.size < n
+    sim.evaluate(sim.pos, sim.vel, sim.rho)
+    in_record = (sim.acc.copy(), sim.drho.copy(), sim.stress_over_rho2.copy(), sim.nu_t.max(), sim.max_mu.max())
+    assert np.abs(in_record[2]).max() > 0.0 and in_record[3] > 0.0
+    sim._tau_in_record, sim.tau, sim.nu_t = False, np.zeros((n, 6)), np.zeros(n)
+    sim.evaluate(sim.pos, sim.vel, sim.rho)
+    separate = (sim.acc, sim.drho, sim.tau, sim.nu_t.max(), sim.max_mu.max())
+    for name, a, b in zip(("acc", "drho", "tau", "max nu_t", "max mu"), in_record, separate):
+        assert np.array_equal(a, b), name
+
+
 def test_sps_refresh_interval_holds_the_stress_between_refreshes(physics, make_dambreak):
     """``sps.refresh_interval_steps`` N = 3 (lagged coupling, Verlet: one force pass per step): the
     pass of a step whose number is a multiple of N writes τ/ρ² and ν_t of the state it evaluated
@@ -257,9 +279,14 @@ def test_pair_symmetry_gives_the_full_list_results(physics, dim, variant):
         sim.evaluate(sim.pos, sim.vel, sim.rho)
         sim.evaluate(sim.pos, sim.vel, sim.rho)  # lagged: τ of this state
         order = np.argsort(sim.ids)
-        fields = {"acc": sim.acc, "drho": sim.drho, "tau": sim.tau, "nu_t": sim.nu_t}
+        fields = {"acc": sim.acc, "drho": sim.drho, "tau": sim.stress_over_rho2}
+        if sim.nu_t.shape[0] == sim.n_fluid:  # per particle with the lagged coupling
+            fields["nu_t"] = sim.nu_t
         res = {k: v[order].copy() for k, v in fields.items() if v.size}
-        res["max_mu"] = np.array([sim.max_mu.max()])  # the time step uses the maximum over all pairs
+        # the time step uses the maxima over all pairs and particles
+        res["max_mu"] = np.array([sim.max_mu.max()])
+        if sim.settings.sps_enabled:
+            res["max_nu_t"] = np.array([sim.nu_t.max()])
         sim.shepard()
         res["shepard"] = sim.rho[np.argsort(sim.ids)].copy()
         out[symmetric] = res

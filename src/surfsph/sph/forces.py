@@ -21,13 +21,17 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from .integrate import _bed_facet  # (correction.py and shifting.py import it from here too)
-from .integrate import max_row_norm_squared
+from .integrate import _max_keeping_nan, max_row_norm_squared
 from .kernels import wendland, wendland_gradient_factor, wendland_shape
 from .mirror import F_HEIGHT, F_PLANES, F_SX, F_SY, MAX_PAIR_WALLS, pair_images, pair_walls, wall_candidates
 from .neighbours import BOUNDARY_RUN_COST, PAIR_COLOURS, block_costs, deal_blocks, deal_pair_blocks, run_first, run_length
 
 # indices into the 6-component symmetric tensor storage (n, 6)
 XX, XY, XZ, YY, YZ, ZZ = 0, 1, 2, 3, 4, 5
+
+#: entries of an eddy-viscosity array that holds only maxima (:func:`_finish_sps_rows`): the SPS
+#: pre-pass's ν_t is read only by the time step's viscous limit, as its maximum
+EDDY_VISCOSITY_SLICES = 64
 
 
 @njit(cache=True, inline="always")
@@ -56,52 +60,52 @@ def equation_of_state(density, reference_density, stiffness_b, gamma, pressure):
 
 
 @njit(cache=True, inline="always")
-def _finish_sps_stress(stress_over_rho2, a, density, dim, cs_delta2, ci_delta2, eddy_viscosity):
-    """Turn the strain rate S_ij summed into row a of ``stress_over_rho2`` into τ/ρ² and ν_t (methods.md §5):
-    |S| = (2 S_ij S_ij)^½, ν_t = (Cs Δ)² |S|,
+def _finish_sps_stress(stress_over_rho2, col, a, density, dim, cs_delta2, ci_delta2):
+    """Turn the strain rate S_ij summed into row a of ``stress_over_rho2`` into τ/ρ² and return ν_t
+    (methods.md §5): |S| = (2 S_ij S_ij)^½, ν_t = (Cs Δ)² |S|,
     τ_ij/ρ = 2 ν_t S_ij − (2/3) ν_t S_kk δ_ij − (2/3) C_I Δ² |S|² δ_ij; in 2D the y row is 0."""
-    sxx = stress_over_rho2[a, XX]
-    sxy = stress_over_rho2[a, XY]
-    sxz = stress_over_rho2[a, XZ]
-    syy = stress_over_rho2[a, YY]
-    syz = stress_over_rho2[a, YZ]
-    szz = stress_over_rho2[a, ZZ]
+    sxx = stress_over_rho2[a, col + XX]
+    sxy = stress_over_rho2[a, col + XY]
+    sxz = stress_over_rho2[a, col + XZ]
+    syy = stress_over_rho2[a, col + YY]
+    syz = stress_over_rho2[a, col + YZ]
+    szz = stress_over_rho2[a, col + ZZ]
     s2 = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
     smag = math.sqrt(2.0 * s2)
     nu_t = cs_delta2 * smag
     trace = sxx + syy + szz
     iso = (2.0 / 3.0) * nu_t * trace + (2.0 / 3.0) * ci_delta2 * smag * smag
     inv_rho = 1.0 / density
-    stress_over_rho2[a, XX] = (2.0 * nu_t * sxx - iso) * inv_rho
-    stress_over_rho2[a, YY] = (2.0 * nu_t * syy - iso) * inv_rho if dim == 3 else 0.0
-    stress_over_rho2[a, ZZ] = (2.0 * nu_t * szz - iso) * inv_rho
-    stress_over_rho2[a, XY] = 2.0 * nu_t * sxy * inv_rho
-    stress_over_rho2[a, XZ] = 2.0 * nu_t * sxz * inv_rho
-    stress_over_rho2[a, YZ] = 2.0 * nu_t * syz * inv_rho
-    eddy_viscosity[a] = nu_t
+    stress_over_rho2[a, col + XX] = (2.0 * nu_t * sxx - iso) * inv_rho
+    stress_over_rho2[a, col + YY] = (2.0 * nu_t * syy - iso) * inv_rho if dim == 3 else 0.0
+    stress_over_rho2[a, col + ZZ] = (2.0 * nu_t * szz - iso) * inv_rho
+    stress_over_rho2[a, col + XY] = 2.0 * nu_t * sxy * inv_rho
+    stress_over_rho2[a, col + XZ] = 2.0 * nu_t * sxz * inv_rho
+    stress_over_rho2[a, col + YZ] = 2.0 * nu_t * syz * inv_rho
+    return nu_t
 
 
 @njit(cache=True, inline="always")
-def _add_strain(strain, i, weight, vx, vy, vz, gx, gy, gz):
+def _add_strain(strain, col, i, weight, vx, vy, vz, gx, gy, gz):
     """strain[i] += weight · sym(−v_ab ⊗ ∇_a W_ab): one pair's share of S_ij = ½(∂_j u_i + ∂_i u_j),
     with (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j (weight = V_b for a, V_a for b)."""
-    strain[i, XX] -= weight * vx * gx
-    strain[i, YY] -= weight * vy * gy
-    strain[i, ZZ] -= weight * vz * gz
-    strain[i, XY] -= 0.5 * weight * (vx * gy + vy * gx)
-    strain[i, XZ] -= 0.5 * weight * (vx * gz + vz * gx)
-    strain[i, YZ] -= 0.5 * weight * (vy * gz + vz * gy)
+    strain[i, col + XX] -= weight * vx * gx
+    strain[i, col + YY] -= weight * vy * gy
+    strain[i, col + ZZ] -= weight * vz * gz
+    strain[i, col + XY] -= 0.5 * weight * (vx * gy + vy * gx)
+    strain[i, col + XZ] -= 0.5 * weight * (vx * gz + vz * gx)
+    strain[i, col + YZ] -= 0.5 * weight * (vy * gz + vz * gy)
 
 
 @njit(cache=True, inline="always")
-def _add_strain_sum(strain, i, sxx, sxy, sxz, syy, syz, szz):
+def _add_strain_sum(strain, col, i, sxx, sxy, sxz, syy, syz, szz):
     """strain[i] += (sxx, sxy, sxz, syy, syz, szz): a particle's own gathered sums."""
-    strain[i, XX] += sxx
-    strain[i, XY] += sxy
-    strain[i, XZ] += sxz
-    strain[i, YY] += syy
-    strain[i, YZ] += syz
-    strain[i, ZZ] += szz
+    strain[i, col + XX] += sxx
+    strain[i, col + XY] += sxy
+    strain[i, col + XZ] += sxz
+    strain[i, col + YY] += syy
+    strain[i, col + YZ] += syz
+    strain[i, col + ZZ] += szz
 
 
 @njit(cache=True, inline="always")
@@ -119,32 +123,40 @@ def add_moment_pair(moment, support, i, volume, f, w, rx, ry, rz):
 
 
 @njit(cache=True, parallel=True)
-def _begin_pass(acceleration, density_rate, max_mu, strain, zero_strain):
+def _begin_pass(acceleration, density_rate, strain, zero_strain):
     """Zero the outputs the pair loops add to (the strain rows only when ``zero_strain``)."""
     n, dim = acceleration.shape
     for a in prange(n):
         for c in range(dim):
             acceleration[a, c] = 0.0
         density_rate[a] = 0.0
-        max_mu[a] = 0.0
         if zero_strain:
             for c in range(6):
                 strain[a, c] = 0.0
 
 
 @njit(cache=True, parallel=True)
-def _zero_rows(arr):
-    n, width = arr.shape
-    for a in prange(n):
-        for c in range(width):
+def _zero_columns(arr, first, count):
+    """arr[:, first:first + count] = 0."""
+    for a in prange(arr.shape[0]):
+        for c in range(first, first + count):
             arr[a, c] = 0.0
 
 
 @njit(cache=True, parallel=True)
-def _finish_sps_rows(stress_over_rho2, densities, dim, cs_delta2, ci_delta2, eddy_viscosity):
-    """:func:`_finish_sps_stress` for every particle."""
-    for a in prange(stress_over_rho2.shape[0]):
-        _finish_sps_stress(stress_over_rho2, a, densities[a], dim, cs_delta2, ci_delta2, eddy_viscosity)
+def _finish_sps_rows(stress_over_rho2, col, densities, dim, cs_delta2, ci_delta2, eddy_viscosity):
+    """:func:`_finish_sps_stress` for every particle (τ in columns col … col + 5); ``eddy_viscosity`` (m entries) gets the largest
+    ν_t of each of m equal slices of the particles: with m = n each particle's own ν_t, with fewer
+    (:data:`EDDY_VISCOSITY_SLICES`) only the maxima the time step needs (no array per particle).
+    A NaN is kept (the failure checks name it)."""
+    n = stress_over_rho2.shape[0]
+    m = eddy_viscosity.size
+    for sl in prange(m):
+        largest = 0.0
+        for a in range(sl * n // m, (sl + 1) * n // m):
+            nu_t = _finish_sps_stress(stress_over_rho2, col, a, densities[a], dim, cs_delta2, ci_delta2)
+            largest = _max_keeping_nan(largest, nu_t)
+        eddy_viscosity[sl] = largest
 
 
 def _by_colour(block_kernel, args):
@@ -168,7 +180,7 @@ def _by_colour(block_kernel, args):
 
 @njit(cache=True, parallel=True)
 def _sps_blocks(colour, n_colours, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
-                symmetric, smoothing_length, normalisation, strain, with_moment, moment, support):
+                symmetric, smoothing_length, normalisation, strain, strain_column, with_moment, moment, support):
     """Strain-rate sums of :func:`sps_stress` for the blocks of one colour (and, with ``with_moment``,
     the gradient correction's moment and Shepard sums of the same pairs)."""
     dim = positions.shape[1]
@@ -210,33 +222,36 @@ def _sps_blocks(colour, n_colours, n_threads, positions, velocities, densities, 
                         if symmetric:
                             add_moment_pair(moment, support, b, vol_a, f, w, rx, ry, rz)
                     if symmetric:
-                        _add_strain(strain, b, vol_a, vx, vy, vz, gx, gy, gz)
-                _add_strain_sum(strain, a, sxx, sxy, sxz, syy, syz, szz)
+                        _add_strain(strain, strain_column, b, vol_a, vx, vy, vz, gx, gy, gz)
+                _add_strain_sum(strain, strain_column, a, sxx, sxy, sxz, syy, syz, szz)
 
 
 def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, block_start, symmetric,
                smoothing_length, normalisation, smagorinsky_constant, isotropic_constant, filter_width,
-               stress_over_rho2, eddy_viscosity, moment=None, support=None):
+               stress_over_rho2, eddy_viscosity, moment=None, support=None, stress_column=0):
     """Sub-particle-scale stress τ/ρ² per particle (Dalrymple & Rogers 2006, as coded in GPUSPH).
 
     (∂u_i/∂x_j)_a = −Σ_b V_b (v_a − v_b)_i (∇_a W_ab)_j,  S_ij = ½(∂_j u_i + ∂_i u_j),
     |S| = (2 S_ij S_ij)^½,  ν_t = (Cs Δ)² |S|,
     τ_ij/ρ = 2 ν_t S_ij − (2/3) ν_t S_kk δ_ij − (2/3) C_I Δ² |S|² δ_ij      (methods.md §5).
-    Writes ``stress_over_rho2`` (n, 6: xx xy xz yy yz zz) = (τ/ρ)/ρ and ``eddy_viscosity`` ν_t.
+    Writes (τ/ρ)/ρ (xx xy xz yy yz zz) into columns ``stress_column`` … + 5 of ``stress_over_rho2``
+    (an (n, 6) array, or the solver's float64 record with ``stress_column`` = R_TAU: a C-contiguous
+    array either way) and ``eddy_viscosity``: ν_t per particle (n entries) or the largest ν_t of
+    each slice of the particles (fewer entries, :func:`_finish_sps_rows`).
     ``symmetric``: the list is a half list (b > a) and each pair is added to both particles
     (−V_a v_ab ⊗ ∇_a W_ab to b), block colour by block colour (:func:`neighbours.symmetric_blocks`);
     otherwise a full list, gathered.
     With ``moment`` (n, 6) and ``support`` (n) the same pair loop also adds the fluid sums of the
     kernel gradient correction (:func:`surfsph.sph.correction.sum_moments`; one neighbour pass fewer).
     """
-    _zero_rows(stress_over_rho2)
+    _zero_columns(stress_over_rho2, stress_column, 6)
     with_moment = moment is not None
     if not with_moment:
         moment, support = np.zeros((0, 6)), np.zeros(0)
     _by_colour(_sps_blocks, (positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
-                             symmetric, smoothing_length, normalisation, stress_over_rho2, with_moment, moment,
-                             support))
-    _finish_sps_rows(stress_over_rho2, densities, positions.shape[1], (smagorinsky_constant * filter_width) ** 2,
+                             symmetric, smoothing_length, normalisation, stress_over_rho2, stress_column,
+                             with_moment, moment, support))
+    _finish_sps_rows(stress_over_rho2, stress_column, densities, positions.shape[1], (smagorinsky_constant * filter_width) ** 2,
                      isotropic_constant * filter_width * filter_width, eddy_viscosity)
 
 
@@ -266,9 +281,12 @@ def record_layout(use_sps: bool, single_precision: bool) -> tuple[int, int, type
 
 @njit(cache=True, parallel=True)
 def pack_state(positions, velocities, densities, masses, stress_over_rho2, reference_density,
-               reference_sound_speed, stiffness_b, gamma, use_sps, cell_column, cell_origin, cell_size,
+               reference_sound_speed, stiffness_b, gamma, copy_stress, cell_column, cell_origin, cell_size,
                record):
     """Everything a neighbour reads of particle b, in one row: x y z u v w m ρ P/ρ² c [τ/ρ²(6) with SPS].
+
+    ``copy_stress``: copy ``stress_over_rho2`` into the τ columns (off when the SPS pre-pass wrote
+    them in place, or without SPS).
 
     P = B[(ρ/ρ0)^γ − 1] and c = c0 (ρ/ρ0)^((γ−1)/2) (methods.md §2) are evaluated once per particle
     here instead of once per pair, and the gather in :func:`interactions` touches one contiguous
@@ -308,7 +326,7 @@ def pack_state(positions, velocities, densities, masses, stress_over_rho2, refer
         record[a, R_RHO] = rho
         record[a, R_P] = p / (rho * rho)
         record[a, R_C] = reference_sound_speed * ratio ** half_gm1
-        if use_sps:
+        if copy_stress:
             for k in range(6):
                 record[a, R_TAU + k] = stress_over_rho2[a, k]
 
@@ -420,7 +438,10 @@ def _add_boundary_runs(ax, ay, az, xa, ya, za, bpos, start, runs, a, dim, h, coe
     """(ax, ay, az) + Σ_k f_ak over the boundary particles of a's runs (a run-encoded list,
     :mod:`neighbours`), f_ak from :func:`_boundary_force`, added one particle at a time in list
     order.  K/β = ``coefficient``, or with ``at_wall`` each particle's own
-    boundary_scale · max(SWL − z_k, depth_floor) (forces.interactions' ``boundary_depth_at_wall``)."""
+    boundary_scale · max(SWL − z_k, depth_floor) (forces.interactions' ``boundary_depth_at_wall``).
+    An empty list (:func:`neighbours.empty_list`, no start per particle) adds nothing."""
+    if runs.size == 0:
+        return ax, ay, az
     zi = dim - 1
     for k in range(start[a], start[a + 1]):
         first = run_first(runs[k])
@@ -644,7 +665,7 @@ def _fluid_pairs(a, lists, state_a, constants, outputs, dim, symmetric, use_sps,
                 db -= delta_factor * vol_a * (rho_a - rho_b - rho_h_ba) * r_dot_grad * inv_r2e
             density_rate[b] += db
             if gather_grad:
-                _add_strain(strain_out, b, vol_a, vx, vy, vz, gx, gy, gz)
+                _add_strain(strain_out, 0, b, vol_a, vx, vy, vz, gx, gy, gz)
     return ax, ay, az, drho, mu_max, sxx, syy, szz, sxy, sxz, syz
 
 
@@ -699,6 +720,7 @@ def _interaction_blocks(colour, n_colours, n_threads, record, dim, nbr_start, nb
     lean = symmetric and use_sps and not use_av and not use_delta and not cell_relative
     lean_av = symmetric and not use_sps and use_av and not use_delta and not cell_relative
     for part in prange(n_parts):  # one part per thread, blocks dealt by cost (see _by_colour)
+        part_mu = 0.0  # the largest μ of the part's pairs (max_mu[part], see interactions)
         # the mirror images' scratch: a pair's walls, which of them are orthogonal, a's candidate planes
         wall = np.empty((MAX_PAIR_WALLS, 6))
         ortho = np.empty((MAX_PAIR_WALLS, MAX_PAIR_WALLS), dtype=np.bool_)
@@ -746,7 +768,7 @@ def _interaction_blocks(colour, n_colours, n_threads, record, dim, nbr_start, nb
                                        image_planes, wall, support, support2)
                         iax, iay, iaz, idr, imu = pair_images(a, a, 0.0, 0.0, 0.0, state_img_a, state_img_a, m, wall,
                                                               ortho, image_constants, False, acceleration,
-                                                              density_rate, max_mu)
+                                                              density_rate)
                         ax += iax
                         ay += iay
                         az += iaz
@@ -798,8 +820,7 @@ def _interaction_blocks(colour, n_colours, n_threads, record, dim, nbr_start, nb
                                    float(record[b, R_RHO]), float(record[b, R_M]), float(record[b, R_P]),
                                    float(record[b, R_C]))
                         iax, iay, iaz, idr, imu = pair_images(a, b, rx, ry, rz, state_img_a, state_b, m, wall, ortho,
-                                                              image_constants, symmetric, acceleration, density_rate,
-                                                              max_mu)
+                                                              image_constants, symmetric, acceleration, density_rate)
                         ax += iax
                         ay += iay
                         az += iaz
@@ -843,10 +864,12 @@ def _interaction_blocks(colour, n_colours, n_threads, record, dim, nbr_start, nb
                     acceleration[a, 1] += ay
                 acceleration[a, zi] += az
                 density_rate[a] += drho
-                if mu_max > max_mu[a]:
-                    max_mu[a] = mu_max
+                part_mu = max(part_mu, mu_max)
                 if gather_grad:
-                    _add_strain_sum(strain_out, a, sxx, sxy, sxz, syy, syz, szz)
+                    _add_strain_sum(strain_out, 0, a, sxx, sxy, sxz, syy, syz, szz)
+        # parts of one call have their own entries, and the colours' calls run one after another
+        if part_mu > max_mu[part]:
+            max_mu[part] = part_mu
 
 
 _NO_IMAGE_FRAME = np.zeros((1, F_PLANES))
@@ -907,14 +930,19 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
     ``images``: None, or the mirror images across the walls (mirror.py) as (frame, plane_frames,
     has_bed, image_gravity, no_slip), frame and plane_frames from :func:`mirror.image_frames`: their
     pair terms are summed in the same pair loop (b's row read once for both).
-    Also returns ``max_mu``: max_b |μ_ab| = h|v_ab·r_ab|/(r² + η²) over the pairs listed under a (a
-    half list lists each pair once, so the maximum over particles is the maximum over all pairs,
-    which is all the time step needs).
+    Also returns ``max_mu``: entry p holds max |μ_ab| = h|v_ab·r_ab|/(r² + η²) over the pairs of the
+    blocks thread part p ran (at least get_num_threads() entries; the rest stay 0).  Every pair and
+    image pair is listed under one particle a and counted there, so the maximum over the entries
+    is the maximum over all pairs, which is all the time step needs (no array per particle).
     """
     cs_delta2 = (smagorinsky_constant * filter_width) ** 2
     ci_delta2 = isotropic_constant * filter_width * filter_width
     gather_grad = use_sps and sps_lagged
-    _begin_pass(acceleration, density_rate, max_mu, stress_over_rho2_out, gather_grad)
+    if max_mu.size < get_num_threads():
+        raise ValueError(f"max_mu has {max_mu.size} entries; it needs one per thread "
+                         f"({get_num_threads()}): allocate numba.config.NUMBA_NUM_THREADS of them")
+    max_mu[:] = 0.0
+    _begin_pass(acceleration, density_rate, stress_over_rho2_out, gather_grad)
     args = (record, dim, nbr_start, nbr_index, block_start, symmetric,
             fixed_boundary_positions, fixed_start, fixed_runs,
             moving_boundary_positions, moving_start, moving_runs,
@@ -928,7 +956,7 @@ def interactions(record, dim, nbr_start, nbr_index, block_start, symmetric,
             *_image_args(images, reference_density), acceleration, density_rate, max_mu, stress_over_rho2_out)
     _by_colour(_interaction_blocks, args)
     if gather_grad:
-        _finish_sps_rows(stress_over_rho2_out, record[:, R_RHO], dim, cs_delta2, ci_delta2, eddy_viscosity_out)
+        _finish_sps_rows(stress_over_rho2_out, 0, record[:, R_RHO], dim, cs_delta2, ci_delta2, eddy_viscosity_out)
 
 
 @njit(cache=True, parallel=True)

@@ -195,16 +195,16 @@ def pair_walls(a, b, rx, ry, rz, bed_a, frame, cand, n_cand, has_bed, plane_fram
 
 
 @njit(cache=True, inline="always")
-def pair_images(a, b, rx, ry, rz, state_a, state_b, m, wall, ortho, constants, write_b, acceleration, density_rate,
-                max_mu):
+def pair_images(a, b, rx, ry, rz, state_a, state_b, m, wall, ortho, constants, write_b, acceleration, density_rate):
     """The image terms of the pair (a, b), r = x_a − x_b inside the support (b = a, r = 0: a's
     self-image), across the m walls :func:`pair_walls` wrote into ``wall``.
 
     ``state_a``, ``state_b``: (u, v, w, ρ, m, P/ρ², c) of a and b; ``constants``: (h, 2h, 4h², η²,
     the kernel gradient's scale, 4ν0, AV on?, α, 2 ρ0 g_i, no slip?) (tuples: a call of more than
     30 arguments is not inlined by Numba).  Returns a's increments (dv/dt, dρ/dt, the largest μ);
-    with ``write_b`` (a half list, b ≠ a) adds b's terms with a's image to ``acceleration``,
-    ``density_rate`` and ``max_mu``.  ``ortho``: scratch of which of the walls are orthogonal."""
+    with ``write_b`` (a half list, b ≠ a) adds b's terms with a's image to ``acceleration`` and
+    ``density_rate`` (b's |μ| is the same as a's, in the returned maximum already).  ``ortho``:
+    scratch of which of the walls are orthogonal."""
     ua, va, wa, rho_a, m_a, pa, ca = state_a
     ub, vb, wb, rho_b, m_b, pb, cb = state_b
     h, support, support2, eta2, grad_scale, visc4, use_av, alpha, hydro, no_slip = constants
@@ -295,8 +295,6 @@ def pair_images(a, b, rx, ry, rz, state_a, state_b, m, wall, ortho, constants, w
                 acceleration[b, 1] -= m_a * ey
             acceleration[b, zi] -= m_a * ez
             density_rate[b] += m_a * vdg
-            if mu > max_mu[b]:
-                max_mu[b] = mu
     return ax, ay, az, drho, mu_max
 
 

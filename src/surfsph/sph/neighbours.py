@@ -16,7 +16,8 @@ boundary particles being sorted by cell and laid on lattices, come in runs of co
 run is one int32, ``first · 128 + (length − 1)`` (:func:`run_first`, :func:`run_length`; runs
 longer than 128 are split; at most 2^24 boundary particles).  A boundary particle is fixed, or moves with the piston whose displacement the guard
 counts with the fluid's, so its list needs only ``2h + skin/2``: one side moves, by at most skin/2
-in all, before the next rebuild.
+in all, before the next rebuild.  A scene without boundary particles of a kind has the
+:func:`empty_list`, whose ``start`` has one entry, not one per fluid particle.
 """
 
 from __future__ import annotations
@@ -200,6 +201,13 @@ def _compact(buffer, counts, offsets, out):
 #: points per chunk of the list build: the chunk's fixed-width buffer (chunk × capacity int32,
 #: 3 MB for a 3D half list) is the build's only temporary besides the list itself
 _CHUNK = 8192
+
+
+def empty_list() -> tuple[np.ndarray, np.ndarray]:
+    """(start, index) of a list with no entries: ``start`` = [0] (8 B, not 8 B per fluid particle);
+    a kernel tells it by ``index.size == 0`` and reads no start, and block_costs ignores a start
+    without a row per particle."""
+    return np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int32)
 
 
 def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None,

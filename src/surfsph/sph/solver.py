@@ -16,6 +16,7 @@ import time as _time
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numba
 import numpy as np
 
 from ..errors import ConfigError, SimulationUnstable
@@ -318,15 +319,25 @@ class Simulation:
         # work arrays
         self.acc = np.zeros((n, d))
         self.drho = np.zeros(n)
-        self.max_mu = np.zeros(n)
-        n_sps = n if s.sps_enabled else 0  # no SPS storage when SPS is off
-        self.tau = np.zeros((n_sps, 6))
-        self.nu_t = np.zeros(n_sps)
+        # the largest |μ_ab| of each thread's pairs (forces.interactions): the time step needs only the maximum
+        self.max_mu = np.zeros(max(int(numba.config.NUMBA_NUM_THREADS), 1))
         if s.record_precision not in ("float64", "float32"):
             raise ValueError(f"physics.record_precision is {s.record_precision!r}; allowed: float64, float32")
         width, self._cell_column, record_dtype = forces.record_layout(s.sps_enabled,
                                                                       s.record_precision == "float32")
         self.record = np.zeros((n, width), dtype=record_dtype)
+        lagged = s.sps_enabled and s.sps_coupling == "lagged"
+        # τ/ρ² of the pre-pass goes straight into the (float64) record's τ columns, where the force
+        # pass reads it: no copy of it per particle.  The lagged coupling keeps its own (n, 6) array
+        # (the pass reads last evaluation's τ from the record while it sums the next one), and so does
+        # a float32 record (the pre-pass sums its strain rates in float64)
+        self._tau_in_record = s.sps_enabled and not lagged and record_dtype == np.float64
+        n_tau = n if s.sps_enabled and not self._tau_in_record else 0
+        self.tau = np.zeros((n_tau, 6))
+        # ν_t: per particle when lagged (held between refreshes, part of a checkpoint), else only the
+        # slices' maxima the time step reads (forces._finish_sps_rows)
+        n_nu = (n if lagged else forces.EDDY_VISCOSITY_SLICES) if s.sps_enabled else 0
+        self.nu_t = np.zeros(n_nu)
         if s.gradient_correction not in correction.CORRECTION_MODES:
             raise ValueError(f"physics.gradient_correction.mode is {s.gradient_correction!r}; allowed: "
                              + ", ".join(correction.CORRECTION_MODES))
@@ -421,6 +432,9 @@ class Simulation:
                     arr[...] = gathered
                 else:
                     setattr(self, name, np.ascontiguousarray(arr[order]))
+            if self._tau_in_record:
+                # no τ until the next pre-pass (the gather left other fields' bytes in its columns)
+                self.record[:, forces.R_TAU:forces.R_TAU + 6] = 0.0
         del order
         radius = s.support_radius_m + s.neighbour_skin_m
         # free the old lists, starts included, before building new ones (the rebuild's peak memory)
@@ -439,8 +453,7 @@ class Simulation:
                 self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape,
                 boundary_radius, False, runs=True)
         else:  # no boundary particles (analytic or mirror walls): the cell scan would find nothing
-            self.fb_start = np.zeros(self.n_fluid + 1, dtype=np.int64)
-            self.fb_index = np.zeros(0, dtype=np.int32)
+            self.fb_start, self.fb_index = neighbours.empty_list()
         if self.moving_base.shape[0]:
             morder, mcs = sort_points(self.moving_pos, g)
             self.moving_base = np.ascontiguousarray(self.moving_base[morder])
@@ -450,8 +463,7 @@ class Simulation:
                 runs=True)
             self._moving_at_rebuild = self.moving_pos[0].copy()
         else:
-            self.mb_start = np.zeros(self.n_fluid + 1, dtype=np.int64)
-            self.mb_index = np.zeros(0, dtype=np.int32)
+            self.mb_start, self.mb_index = neighbours.empty_list()
         # float32 is enough for the guard: its rounding (≤ |x| · 2^-24; twice that is added in
         # _needs_rebuild) is far below skin/2
         if getattr(self, "pos_at_rebuild", None) is None or self.pos_at_rebuild.shape != self.pos.shape:
@@ -496,6 +508,15 @@ class Simulation:
         return 2.0 * float(np.linalg.norm(np.asarray(b) - np.asarray(a))) / max(dt, 1e-300)
 
     # ------------------------------------------------------------------ physics
+    @property
+    def stress_over_rho2(self) -> np.ndarray:
+        """τ/ρ² per fluid particle (n, 6: xx xy xz yy yz zz) as the next force pass reads it: with the
+        SPS pre-pass and a float64 record a view of the record's τ columns (valid from the pre-pass
+        to the next rebuild, which uses the record as scratch), otherwise ``self.tau``."""
+        if self._tau_in_record:
+            return self.record[:, forces.R_TAU:forces.R_TAU + 6]
+        return self.tau
+
     def _sps_prepass(self, pos, vel, rho, *, with_moments: bool = False) -> None:
         """τ of (pos, vel, rho); ``with_moments``: the same pair loop sums the gradient correction's
         M_a and γ_a (self._moment, self._support)."""
@@ -507,9 +528,13 @@ class Simulation:
         if with_moments:
             correction.begin_moments(rho, self.mass, h, norm, self._moment, self._support)
             extra = {"moment": self._moment, "support": self._support}
+        # the record itself with its τ columns' offset, not a strided view of them (the pre-pass's
+        # scattered adds then index a C-contiguous array)
+        target, column = (self.record, forces.R_TAU) if self._tau_in_record else (self.tau, 0)
         forces.sps_stress(pos, vel, rho, self.mass, self.ff_start, self.ff_index, self.ff_blocks,
                           s.pair_symmetry, h, norm, s.smagorinsky_constant,
-                          s.isotropic_constant, s.particle_spacing_m, self.tau, self.nu_t, **extra)
+                          s.isotropic_constant, s.particle_spacing_m, target, self.nu_t, stress_column=column,
+                          **extra)
         self.spent("sps_prepass", started)
 
     def evaluate(self, pos, vel, rho) -> None:
@@ -537,7 +562,8 @@ class Simulation:
         s = self.settings
         h = s.smoothing_length_m
         forces.pack_state(pos, vel, rho, self.mass, self.tau, s.reference_density_kg_m3,
-                          s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent, s.sps_enabled,
+                          s.reference_sound_speed_m_s, s.tait_stiffness_pa, s.tait_exponent,
+                          s.sps_enabled and not self._tau_in_record,
                           self._cell_column, self.grid.origin_m, self.grid.cell_size_m, self.record)
         if self.analytic_walls and include_boundaries:
             planes, bed, table = self._current_planes(), self.walls.bed_heights, self.wall_table
@@ -547,7 +573,7 @@ class Simulation:
             fb = (self.fb_start, self.fb_index)
             mb = (self.mb_start, self.mb_index)
         else:
-            fb = mb = (np.zeros(self.n_fluid + 1, dtype=np.int64), np.zeros(0, dtype=np.int32))
+            fb = mb = neighbours.empty_list()
         w = self.walls
         images = None
         if s.wall_images == "mirror" and include_boundaries and include_images:
@@ -837,8 +863,17 @@ class Simulation:
     STATE_ARRAYS = ("pos", "vel", "rho", "mass", "ids", "moving_base", "vel_prev", "rho_prev", "tau", "nu_t")
     STATE_SCALARS = ("time_s", "step", "next_sample_index", "dt_initial")
 
+    def _is_state(self, name: str) -> bool:
+        """Whether array ``name`` is part of the state: τ and ν_t only with the lagged coupling (held
+        from one evaluation to the next); the pre-pass recomputes them from every state."""
+        if getattr(self, name) is None:
+            return False
+        if name in ("tau", "nu_t"):
+            return self.settings.sps_enabled and self.settings.sps_coupling == "lagged"
+        return True
+
     def state(self) -> dict:
-        out = {k: getattr(self, k) for k in self.STATE_ARRAYS if getattr(self, k) is not None}
+        out = {k: getattr(self, k) for k in self.STATE_ARRAYS if self._is_state(k)}
         for k in self.STATE_SCALARS:
             v = getattr(self, k)
             out[k] = np.asarray(np.nan if v is None else v)
@@ -847,7 +882,8 @@ class Simulation:
     def restore(self, state: dict) -> None:
         """Load a state saved by :meth:`state` (taken right after a rebuild) and rebuild identically."""
         for k in self.STATE_ARRAYS:
-            if getattr(self, k) is None or (k in ("tau", "nu_t") and k not in state):
+            # (a checkpoint of an earlier version holds the pre-pass's τ and ν_t too: not read)
+            if not self._is_state(k) or (k in ("tau", "nu_t") and k not in state):
                 continue
             arr = np.ascontiguousarray(state[k])
             if arr.shape != getattr(self, k).shape:
