@@ -140,7 +140,9 @@ def build_dambreak(dim: int, n_target: int, physics: dict):
         planes = np.array([[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0], [3 * a, 0, 0, -1.0, 0, 0],
                            [0, 0, 0, 0, 1.0, 0], [0, a, 0, 0, -1.0, 0]])
     rho = hydrostatic_density(fluid[:, -1], column, s)
-    return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes))
+    # handed over as scene.build_scene hands its arrays over (no second copy in the build)
+    return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes),
+                      copy_inputs=False)
 
 
 def build_scene(dx: float, physics: dict, probe_dir: str, case_name: str = "test3"):

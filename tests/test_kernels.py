@@ -273,6 +273,27 @@ def test_neighbour_list_vs_brute_force(dim, same):
             assert set(listed.tolist()) == set(np.flatnonzero(hit[a]).tolist())
 
 
+def test_list_start_widens_to_int64_past_the_int32_range(monkeypatch):
+    """build_list's ``start`` is int32 (4 B a particle) while the list fits it and int64 beyond:
+    with the limit lowered to a few hundred entries the same list comes back with int64 starts
+    from the chunk that crosses it on, and equal values (many small chunks: the crossing happens
+    mid-list)."""
+    rng = np.random.default_rng(5)
+    upper = np.array([0.4, 0.3, 0.2])
+    radius = 0.05
+    grid = cells.CellGrid.covering(np.zeros(3), upper, radius)
+    pts = rng.uniform(0, upper, (1200, 3))
+    order, start_c = cells.sort_points(pts, grid)
+    pts = np.ascontiguousarray(pts[order])
+    args = (pts, pts, start_c, grid.origin_m, grid.cell_size_m, grid.shape, radius, True)
+    start32, index32 = neighbours.build_list(*args, chunk=100, half=True)
+    assert start32.dtype == np.int32 and start32[-1] > 1000
+    monkeypatch.setattr(neighbours, "MAX_INT32_START", int(start32[-1]) // 3)
+    start64, index64 = neighbours.build_list(*args, chunk=100, half=True)
+    assert start64.dtype == np.int64
+    assert np.array_equal(start64, start32) and np.array_equal(index64, index32)
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_run_encoded_list_is_the_plain_list(dim):
     """The run-encoded boundary list (``runs=True``) holds exactly the plain list's neighbours, in the

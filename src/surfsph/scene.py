@@ -98,6 +98,7 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
             back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), y_range=(-h2, width + h2),
                                             bed_fn=bed_fn, below_bed_m=h2)
             fixed = np.concatenate([bed, *walls_y, back])
+            del bed, walls_y, back  # (the build's peak memory: one copy of the walls)
             piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top), y_range=(-h2, width + h2))
         else:
             fixed = piston_particles = np.zeros((0, 3))
@@ -121,6 +122,7 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
             bed = geometry.height_field_boundary(db, (x_back, x_far), bed2, z_max_m=top)
             back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), bed_fn=bed2, below_bed_m=h2)
             fixed = np.concatenate([bed, back])
+            del bed, back
             piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top))
         else:
             fixed = piston_particles = np.zeros((0, 2))
@@ -133,19 +135,24 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
 
     rho = hydrostatic_density(fluid[:, -1], swl, settings)
     mass = rho * volume
+    del volume
+    fluid_volume_m3 = float(np.sum(mass / rho))
+    n_fluid, n_fixed = int(fluid.shape[0]), int(fixed.shape[0])
+    # the arrays are handed over (copy_inputs=False): the simulation reorders them in place
     sim = Simulation(settings, fluid, np.zeros_like(fluid), rho, mass, fixed, lower, upper,
                      moving_boundary_positions=piston_particles,
                      moving_boundary_displacement=lambda t: piston.displacement(t, dim),
                      walls=walls, sample_interval_s=sample_interval_s,
                      settling_duration_s=case_cfg["run"]["settling_duration_s"],
-                     settling_damping_time_s=case_cfg["run"]["settling_damping_time_s"])
+                     settling_damping_time_s=case_cfg["run"]["settling_damping_time_s"], copy_inputs=False)
+    del fluid, rho, mass, fixed
     counts = {
         "dimensions": dim, "particle_spacing_m": dx, "smoothing_length_m": settings.smoothing_length_m,
-        "n_fluid": int(fluid.shape[0]), "n_fixed_boundary": int(fixed.shape[0]),
+        "n_fluid": n_fluid, "n_fixed_boundary": n_fixed,
         "n_piston": int(piston_particles.shape[0]), "still_water_level_m": swl, "domain_x_end_m": x_end,
         "reference_sound_speed_m_s": settings.reference_sound_speed_m_s,
         "piston_stroke_m": piston.stroke_m, "piston_height_to_stroke": piston.height_to_stroke,
-        "wavelength_offshore_m": piston.wavelength_m, "fluid_volume_m3": float(np.sum(mass / rho)),
+        "wavelength_offshore_m": piston.wavelength_m, "fluid_volume_m3": fluid_volume_m3,
         "cells": [int(v) for v in sim.grid.shape], "cell_size_m": sim.grid.cell_size_m,
     }
     if dim == 2:

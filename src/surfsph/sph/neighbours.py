@@ -204,10 +204,14 @@ _CHUNK = 8192
 
 
 def empty_list() -> tuple[np.ndarray, np.ndarray]:
-    """(start, index) of a list with no entries: ``start`` = [0] (8 B, not 8 B per fluid particle);
-    a kernel tells it by ``index.size == 0`` and reads no start, and block_costs ignores a start
-    without a row per particle."""
-    return np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int32)
+    """(start, index) of a list with no entries: ``start`` = [0] (one entry, not one per fluid
+    particle); a kernel tells it by ``index.size == 0`` and reads no start, and block_costs
+    ignores a start without a row per particle."""
+    return np.zeros(1, dtype=np.int32), np.zeros(0, dtype=np.int32)
+
+
+#: the largest list a 32-bit ``start`` indexes (build_list's starts are int32 up to it, 4 B a point)
+MAX_INT32_START = 2**31 - 1
 
 
 def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None,
@@ -216,7 +220,7 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
 
     ``same_set``: points and others are the same array (self excluded); with ``half`` as well, each
     pair is listed once, under its lower index (b > a, for pair-symmetric kernels).  Returns (start, index):
-    start (n + 1,) int64, index (start[n],) int32.  One scan of the cells per point: points are
+    start (n + 1,) int32 (int64 for lists of 2^31 entries or more), index (start[n],) int32.  One scan of the cells per point: points are
     taken in chunks (8 192 by default, n/16 for smaller sets, at least 1 024), each chunk's lists
     written to a fixed-width buffer in parallel and then compacted in order (a chunk whose largest
     list overflows the buffer is redone wider).
@@ -245,7 +249,7 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
             capacity //= 2
         if runs:
             capacity = 16 if dim == 2 else 48  # runs: 7–10 per fluid particle on average in 3D
-    start = np.zeros(n + 1, dtype=np.int64)
+    start = np.zeros(n + 1, dtype=np.int32)  # widened to int64 if the list outgrows it
     index = np.zeros(0, dtype=np.int32)
     total = 0
     # a sixteenth of the points per chunk below 131 072 points (at least 1 024): the chunk buffer
@@ -274,6 +278,8 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
             grown[:total] = index[:total]
             index = grown
         _compact(buffer, counts[:m], ends - counts[:m] + total, index)
+        if total + size > MAX_INT32_START and start.dtype != np.int64:
+            start = start.astype(np.int64)
         start[first + 1:last + 1] = ends + total
         total += size
     return start, index[:total]

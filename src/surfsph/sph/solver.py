@@ -222,25 +222,39 @@ RUN_PHASES = ("neighbour_build", "sps_prepass", "forces", "gradient_correction",
               "integration", "checks", "shepard", "probes", "checkpoints", "diagnostics")
 
 
+def _own_array(values, shape, copy: bool) -> np.ndarray:
+    """``values`` as a C-contiguous float64 array of ``shape`` that the caller's array does not
+    share, or with ``copy`` false possibly the caller's array itself (no second copy in a build)."""
+    arr = np.ascontiguousarray(values, dtype=np.float64).reshape(shape)
+    return arr.copy() if copy and np.may_share_memory(arr, values) else arr
+
+
 class Simulation:
-    """Advances a WCSPH state.  Arrays are kept sorted by cell (reordered at each rebuild)."""
+    """Advances a WCSPH state.  Arrays are kept sorted by cell (reordered at each rebuild).
+
+    ``copy_inputs`` false: the fluid arrays and the fixed boundary positions, when they are
+    C-contiguous float64 of the right shapes, become the simulation's own and are reordered in place
+    (the caller must not use them afterwards; scene.build_scene and the benchmark's cases hand
+    them over): a build then holds no second copy of them, which set its peak memory (150 B a
+    fluid particle of 738 B in the 50k 3D dam break with particle walls)."""
 
     def __init__(self, settings: SolverSettings, fluid_positions, fluid_velocities, fluid_densities,
                  fluid_masses, fixed_boundary_positions, domain_lower, domain_upper, *,
                  moving_boundary_positions=None,
                  moving_boundary_displacement: Callable[[float], np.ndarray] | None = None,
                  walls: Walls | None = None, sample_interval_s: float | None = None,
-                 settling_duration_s: float = 0.0, settling_damping_time_s: float = 0.05):
+                 settling_duration_s: float = 0.0, settling_damping_time_s: float = 0.05,
+                 copy_inputs: bool = True):
         self.settings = s = settings
         self.reset_phase_timers()
         _return_large_frees_to_the_os()
         d = s.dim
-        # own copies: the arrays are reordered in place at every rebuild
-        self.pos = np.ascontiguousarray(fluid_positions, dtype=np.float64).reshape(-1, d).copy()
+        # own arrays (copies unless handed over): they are reordered in place at every rebuild
+        self.pos = _own_array(fluid_positions, (-1, d), copy_inputs)
         n = self.pos.shape[0]
-        self.vel = np.ascontiguousarray(fluid_velocities, dtype=np.float64).reshape(n, d).copy()
-        self.rho = np.ascontiguousarray(fluid_densities, dtype=np.float64).reshape(n).copy()
-        self.mass = np.ascontiguousarray(fluid_masses, dtype=np.float64).reshape(n).copy()
+        self.vel = _own_array(fluid_velocities, (n, d), copy_inputs)
+        self.rho = _own_array(fluid_densities, (n,), copy_inputs)
+        self.mass = _own_array(fluid_masses, (n,), copy_inputs)
         self.ids = np.arange(n, dtype=np.int64)  # persistent particle numbers (arrays are re-sorted)
         self.grid = CellGrid.covering(domain_lower, domain_upper, s.support_radius_m + s.neighbour_skin_m)
         self.box_lower = np.asarray(domain_lower, dtype=np.float64)
@@ -298,7 +312,12 @@ class Simulation:
                               f"{neighbours.MAX_RUN_ENCODED_POINTS}; use physics.boundary_model: analytic "
                               "(no boundary particles) or a coarser particle spacing")
         order, self.fixed_cell_start = sort_points(fb, self.grid)
-        self.fixed_pos = np.ascontiguousarray(fb[order])
+        if copy_inputs or not np.may_share_memory(fb, fixed_boundary_positions):
+            self.fixed_pos = np.ascontiguousarray(fb[order])
+        else:  # handed over: sorted in place (the gather's temporary is freed before the work arrays exist)
+            fb[...] = fb[order]
+            self.fixed_pos = fb
+        del order
         mb = (np.zeros((0, d)) if moving_boundary_positions is None
               else np.ascontiguousarray(moving_boundary_positions, dtype=np.float64).reshape(-1, d))
         self.moving_base = mb.copy()
