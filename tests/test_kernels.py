@@ -294,6 +294,25 @@ def test_list_start_widens_to_int64_past_the_int32_range(monkeypatch):
     assert np.array_equal(start64, start32) and np.array_equal(index64, index32)
 
 
+@pytest.mark.parametrize("hint_factor", [0.0, 0.3, 1.0, 4.0])
+def test_list_holds_no_unused_tail_whatever_its_size_hint(hint_factor):
+    """build_list returns an index that owns exactly its entries (the estimate's unused tail handed
+    back: with transparent huge pages it was resident, 68 B a particle for 28 B of boundary list in
+    the 50k dam break), and a size hint too short, right or too long changes nothing in the list."""
+    rng = np.random.default_rng(8)
+    upper = np.array([0.4, 0.3, 0.2])
+    grid = cells.CellGrid.covering(np.zeros(3), upper, 0.05)
+    pts = rng.uniform(0, upper, (1500, 3))
+    order, start_c = cells.sort_points(pts, grid)
+    pts = np.ascontiguousarray(pts[order])
+    args = (pts, pts, start_c, grid.origin_m, grid.cell_size_m, grid.shape, 0.05, True)
+    start, index = neighbours.build_list(*args, chunk=128, half=True)
+    hinted = neighbours.build_list(*args, chunk=128, half=True, size_hint=int(hint_factor * index.size))
+    for s, i in ((start, index), hinted):
+        assert i.base is None and i.size == s[-1] > 1000
+    assert np.array_equal(hinted[0], start) and np.array_equal(hinted[1], index)
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_run_encoded_list_is_the_plain_list(dim):
     """The run-encoded boundary list (``runs=True``) holds exactly the plain list's neighbours, in the

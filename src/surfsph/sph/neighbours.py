@@ -215,7 +215,7 @@ MAX_INT32_START = 2**31 - 1
 
 
 def build_list(points, others, other_cell_start, origin, cell_size, shape, radius, same_set, capacity=None,
-               chunk=_CHUNK, half=False, runs=False):
+               chunk=_CHUNK, half=False, runs=False, size_hint=0):
     """Neighbours of each of ``points`` among ``others`` (binned by ``other_cell_start``) within ``radius``.
 
     ``same_set``: points and others are the same array (self excluded); with ``half`` as well, each
@@ -231,6 +231,11 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
     plain list nor a chunk buffer that wide exists (a fluid particle in a corner of dx/3 walls has
     ≈ 400 boundary neighbours, in ≈ 40 runs; the buffer widened to 400 columns was 84 B per fluid
     particle above the steady state in the 50k dam break's rebuild).
+
+    ``size_hint``: the entries the list is expected to hold (the solver passes the previous
+    list's): the index is allotted that + 2 % at once, instead of an estimate from the first chunk
+    (the boundary list of the 50k dam break, whose first chunk is the slab at a wall: 3.7 × too
+    long); the unused tail is handed back at the end either way.
     """
     n = points.shape[0]
     dim = others.shape[1]
@@ -272,8 +277,11 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
         ends = np.cumsum(counts[:m])
         size = int(ends[-1]) if m else 0
         if total + size > index.size:
-            # room for the rest at this chunk's mean list length + 5 % (one allocation in practice)
+            # room for the rest at the hint + 2 %, or at this chunk's mean list length + 5 % (one
+            # allocation in practice); np.empty, so pages past the end stay untouched
             estimate = total + size + int(1.05 * size / max(m, 1) * (n - last)) + 1024
+            if index.size == 0 and size_hint > 0:
+                estimate = max(int(1.02 * size_hint) + 1024, size)
             grown = np.empty(estimate, dtype=np.int32)
             grown[:total] = index[:total]
             index = grown
@@ -282,7 +290,14 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
             start = start.astype(np.int64)
         start[first + 1:last + 1] = ends + total
         total += size
-    return start, index[:total]
+    # give the unused tail back: the estimate can run long (the 50k dam break's boundary list was
+    # allotted 103 B a fluid particle for 28 B used), and with transparent huge pages (numpy
+    # advises them for large arrays) the pages past the end were resident up to 2 MB each: 68 B
+    # a particle resident for that list.  A shrinking realloc of an mmapped block keeps the data
+    # in place (no copy, no second list in memory)
+    if index.size > total:
+        index.resize(total, refcheck=False)  # index owns its memory; nothing else views it
+    return start, index
 
 
 #: colours of the pair-symmetric block loops (symmetric_blocks, deal_blocks, forces._by_colour)

@@ -456,12 +456,16 @@ class Simulation:
                 self.record[:, forces.R_TAU:forces.R_TAU + 6] = 0.0
         del order
         radius = s.support_radius_m + s.neighbour_skin_m
-        # free the old lists, starts included, before building new ones (the rebuild's peak memory)
+        # free the old lists, starts included, before building new ones (the rebuild's peak memory);
+        # their lengths are the new ones' size hints
+        hints = [getattr(self, name, None) for name in ("ff_index", "fb_index", "mb_index")]
+        ff_hint, fb_hint, mb_hint = (0 if arr is None else int(arr.size) for arr in hints)
+        del hints
         self.ff_index = self.fb_index = self.mb_index = None
         self.ff_start = self.fb_start = self.mb_start = None
         self.ff_start, self.ff_index = neighbours.build_list(
             self.pos, self.pos, self.cell_start, g.origin_m, g.cell_size_m, g.shape, radius, True,
-            half=s.pair_symmetry)
+            half=s.pair_symmetry, size_hint=ff_hint)
         self.ff_blocks = neighbours.symmetric_blocks(self.ff_start, self.ff_index, PAIR_BLOCK_SIZE,
                                                      s.pair_symmetry)
         # boundary lists: run-encoded, and 2h + skin/2 is enough (neighbours module docstring: only
@@ -470,7 +474,7 @@ class Simulation:
         if self.fixed_pos.shape[0]:
             self.fb_start, self.fb_index = neighbours.build_list(
                 self.pos, self.fixed_pos, self.fixed_cell_start, g.origin_m, g.cell_size_m, g.shape,
-                boundary_radius, False, runs=True)
+                boundary_radius, False, runs=True, size_hint=fb_hint)
         else:  # no boundary particles (analytic or mirror walls): the cell scan would find nothing
             self.fb_start, self.fb_index = neighbours.empty_list()
         if self.moving_base.shape[0]:
@@ -479,7 +483,7 @@ class Simulation:
             self.moving_pos = np.ascontiguousarray(self.moving_pos[morder])
             self.mb_start, self.mb_index = neighbours.build_list(
                 self.pos, self.moving_pos, mcs, g.origin_m, g.cell_size_m, g.shape, boundary_radius, False,
-                runs=True)
+                runs=True, size_hint=mb_hint)
             self._moving_at_rebuild = self.moving_pos[0].copy()
         else:
             self.mb_start, self.mb_index = neighbours.empty_list()
