@@ -129,8 +129,8 @@ def test_rebuild_holds_little_memory_beyond_the_steady_arrays(physics, make_damb
     131 072 points), which it takes while the old lists are freed: its high-water mark stays within
     48 B per particle of the resident set before it (3D, 48 000 particles, SPS on with the lagged
     coupling, which keeps τ in an array of its own: 48 B per particle, the largest array reordered;
-    the pre-pass's τ lives in the record, rewritten after a rebuild).  Measured with the kernel's peak-RSS reset (/proc/self/clear_refs, Linux): 24–35 B
-    per particle in five runs.  The reorder once gathered through ``np.take(..., out=)`` in its default mode, which
+    the pre-pass's τ lives in the record, rewritten after a rebuild).  Measured with the kernel's
+    peak-RSS reset (/proc/self/clear_refs, Linux): 24–35 B per particle in five runs.  The reorder once gathered through ``np.take(..., out=)`` in its default mode, which
     buffers ``out`` (a whole copy of τ at once; measured 54 B per particle), and the chunk buffer
     was 3 MB whatever the size (measured 69 B per particle)."""
     import os

@@ -145,10 +145,12 @@ def _zero_columns(arr, first, count):
 
 @njit(cache=True, parallel=True)
 def _finish_sps_rows(stress_over_rho2, col, densities, dim, cs_delta2, ci_delta2, eddy_viscosity):
-    """:func:`_finish_sps_stress` for every particle (τ in columns col … col + 5); ``eddy_viscosity`` (m entries) gets the largest
-    ν_t of each of m equal slices of the particles: with m = n each particle's own ν_t, with fewer
-    (:data:`EDDY_VISCOSITY_SLICES`) only the maxima the time step needs (no array per particle).
-    A NaN is kept (the failure checks name it)."""
+    """:func:`_finish_sps_stress` for every particle (τ in columns col … col + 5).
+
+    ``eddy_viscosity`` (m entries) gets the largest ν_t of each of m equal slices of the
+    particles: with m = n each particle's own ν_t, with fewer (:data:`EDDY_VISCOSITY_SLICES`) only
+    the maxima the time step needs (no array per particle).  A NaN is kept (the failure checks
+    name it)."""
     n = stress_over_rho2.shape[0]
     m = eddy_viscosity.size
     for sl in prange(m):
@@ -251,8 +253,9 @@ def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, b
     _by_colour(_sps_blocks, (positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
                              symmetric, smoothing_length, normalisation, stress_over_rho2, stress_column,
                              with_moment, moment, support))
-    _finish_sps_rows(stress_over_rho2, stress_column, densities, positions.shape[1], (smagorinsky_constant * filter_width) ** 2,
-                     isotropic_constant * filter_width * filter_width, eddy_viscosity)
+    _finish_sps_rows(stress_over_rho2, stress_column, densities, positions.shape[1],
+                     (smagorinsky_constant * filter_width) ** 2, isotropic_constant * filter_width * filter_width,
+                     eddy_viscosity)
 
 
 # columns of the packed per-particle record (see pack_state)

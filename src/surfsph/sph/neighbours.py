@@ -220,10 +220,10 @@ def build_list(points, others, other_cell_start, origin, cell_size, shape, radiu
 
     ``same_set``: points and others are the same array (self excluded); with ``half`` as well, each
     pair is listed once, under its lower index (b > a, for pair-symmetric kernels).  Returns (start, index):
-    start (n + 1,) int32 (int64 for lists of 2^31 entries or more), index (start[n],) int32.  One scan of the cells per point: points are
-    taken in chunks (8 192 by default, n/16 for smaller sets, at least 1 024), each chunk's lists
-    written to a fixed-width buffer in parallel and then compacted in order (a chunk whose largest
-    list overflows the buffer is redone wider).
+    start (n + 1,) int32 (int64 for lists of 2^31 entries or more), index (start[n],) int32.  One
+    scan of the cells per point: points are taken in chunks (8 192 by default, n/16 for smaller
+    sets, at least 1 024), each chunk's lists written to a fixed-width buffer in parallel and then
+    compacted in order (a chunk whose largest list overflows the buffer is redone wider).
 
     ``runs``: run-encode each list (module docstring; a different set only): (start, runs), the
     neighbours they hold counted by :func:`pairs_in_runs`.  Each row goes through a
