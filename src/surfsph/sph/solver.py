@@ -458,9 +458,8 @@ class Simulation:
         radius = s.support_radius_m + s.neighbour_skin_m
         # free the old lists, starts included, before building new ones (the rebuild's peak memory);
         # their lengths are the new ones' size hints
-        hints = [getattr(self, name, None) for name in ("ff_index", "fb_index", "mb_index")]
-        ff_hint, fb_hint, mb_hint = (0 if arr is None else int(arr.size) for arr in hints)
-        del hints
+        ff_hint, fb_hint, mb_hint = (int(getattr(getattr(self, name, None), "size", 0))
+                                     for name in ("ff_index", "fb_index", "mb_index"))
         self.ff_index = self.fb_index = self.mb_index = None
         self.ff_start = self.fb_start = self.mb_start = None
         self.ff_start, self.ff_index = neighbours.build_list(
