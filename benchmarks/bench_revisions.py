@@ -27,8 +27,11 @@ repeats one neighbour pattern for every particle, so its branches are predictabl
 wave's are not (README "Cost", twenty-fifth session's neighbour scan).
 
 ``--dambreak N`` times bench_solver.py's 3D dam break of ≈ N particles instead (``--physics``
-av / sps and ``--walls`` particles / analytic as there, the SPS as a pre-pass; the force pass
-only, so the SPS pre-pass is not timed).
+av / sps and ``--walls`` particles / analytic as there, the SPS as a pre-pass).
+
+``--timed prepass`` times the SPS pre-pass (``Simulation._sps_prepass``: τ/ρ² and ν_t of the
+state) instead of the force pass, and compares τ/ρ² and the largest ν_t; the case must use the
+pre-pass (``physics.sps.coupling: prepass``, the default).
 
 Threads: --threads (default 2; set before anything runs).  Run nothing else beside it.
 """
@@ -105,6 +108,8 @@ def main(argv=None) -> int:
                     help="time bench_solver.py's 3D dam break of about N particles instead of --case")
     ap.add_argument("--physics", choices=("av", "sps"), default="av", help="with --dambreak")
     ap.add_argument("--walls", choices=("particles", "analytic"), default="analytic", help="with --dambreak")
+    ap.add_argument("--timed", choices=("force", "prepass"), default="force",
+                    help="the pass timed: the force pass, or the SPS pre-pass")
     args = ap.parse_args(argv)
     if args.rounds < 1 or args.passes < 1 or args.threads < 1 or args.steps < 0 or args.dx <= 0:
         ap.error("--rounds, --passes and --threads must be >= 1, --steps >= 0 and --dx > 0")
@@ -153,9 +158,15 @@ def main(argv=None) -> int:
         sim.pos += rng.uniform(-args.jitter, args.jitter, sim.pos.shape) * sim.settings.particle_spacing_m
         sim.rebuild()
     pos, vel, rho = sim.pos, sim.vel, sim.rho
+    prepass = args.timed == "prepass"
+    if prepass and not (sim.settings.sps_enabled and sim.settings.sps_coupling != "lagged"):
+        raise SystemExit(f"bench_revisions: --timed prepass: {label} has no SPS pre-pass "
+                         "(allowed: physics.sps.enabled with coupling prepass)")
     kinds = {"all walls": {}}
-    if sim.settings.wall_images == "mirror":
+    if sim.settings.wall_images == "mirror" and not prepass:
         kinds["no images"] = {"include_images": False}
+    if prepass:
+        kinds = {"sps pre-pass": {}}
     versions = {"working tree": working, f"revision {sha[:12]}": old}
     # the boundary lists' format of each version: run-encoded at 2h + skin/2 (forces.py imports
     # neighbours.run_first), or, before that, plain at 2h + skin, built here for the revision's passes
@@ -207,6 +218,9 @@ def main(argv=None) -> int:
                 sim.mb_start = no_entries
         sim.ff_blocks = own_blocks[module]
         try:
+            if prepass:
+                sim._sps_prepass(pos, vel, rho)
+                return np.array(sim.stress_over_rho2), np.array([sim.nu_t.max()])
             sim.force_pass(pos, vel, rho, **options)
             # the time step reads the largest μ: per particle in older versions, per thread now
             return sim.acc.copy(), sim.drho.copy(), np.array([sim.max_mu.max()])
@@ -254,7 +268,8 @@ def main(argv=None) -> int:
             "case": label, "walls": kind, "revision": sha,
             "max_relative_difference": {
                 name: float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
-                for name, a, b in zip(("acceleration", "density_rate", "max_mu"), new, ref)},
+                for name, a, b in zip(("stress_over_rho2", "max_nu_t") if prepass else
+                                      ("acceleration", "density_rate", "max_mu"), new, ref)},
         }), flush=True)
     return 0
 

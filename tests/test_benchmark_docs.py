@@ -165,6 +165,11 @@ def test_bench_revisions_refuses_an_unknown_revision_or_overlay_in_one_line(tmp_
     assert unknown.returncode != 0 and not unknown.stdout
     assert len(message) == 1 and message[0].startswith("bench_revisions: git rev-parse") and \
         "no-such-revision-here" in message[0]
+    no_prepass = subprocess.run([*bench, "--dambreak", "300", "--physics", "av", "--timed", "prepass", "--steps", "0"],
+                                capture_output=True, text=True, env=env, cwd=tmp_path)
+    message = no_prepass.stderr.strip().splitlines()
+    assert no_prepass.returncode != 0 and not no_prepass.stdout
+    assert len(message) == 1 and "--timed prepass: dambreak3d_300_av_analytic has no SPS pre-pass" in message[0]
 
 
 def test_bench_solver_times_both_thread_counts_on_the_same_steps():

@@ -202,6 +202,41 @@ def test_prepass_stress_in_the_record_gives_the_separate_arrays_results(physics,
         assert np.array_equal(a, b), name
 
 
+@pytest.mark.parametrize("pair_symmetry", [True, False])
+def test_lean_prepass_gives_the_pair_by_pair_strain_to_round_off(physics, make_dambreak, pair_symmetry):
+    """The SPS pre-pass's lean pair loop (forces._strain_pairs: no branch on the distance, the
+    kernel factor from constants, fast-math) against the pair-by-pair loop that sums the gradient
+    correction's moments beside the strain (kernels.wendland_gradient_factor per pair, pairs beyond
+    2h skipped), on a jittered 2D dam break with random velocities, half and full lists: τ/ρ² and
+    ν_t agree to 1e-13 of their largest values.  Each τ entry is a sum of ≈ 20–40 products of
+    rounded factors, so a different rounding order leaves differences of a few units of 1e-16 of
+    the largest (measured 7–9e-16 on the 3D dam break); 1e-13 is a hundred times that, far below
+    any mistake in a term (a wrong factor or a skin pair not at zero moves τ by ≥ 1e-3 of it)."""
+    from surfsph.sph import kernels
+
+    physics["pair_symmetry"] = pair_symmetry
+    sim = make_dambreak(physics, a_over_dx=10)
+    rng = np.random.default_rng(11)
+    dx = sim.settings.particle_spacing_m
+    sim.pos += rng.uniform(-0.15 * dx, 0.15 * dx, sim.pos.shape)
+    sim.rebuild()
+    sim.vel[:] = rng.normal(scale=0.1, size=sim.vel.shape)
+    s = sim.settings
+    h = s.smoothing_length_m
+    n = sim.n_fluid
+    results = []
+    for with_moment in (False, True):
+        tau, nu_t = np.zeros((n, 6)), np.zeros(n)
+        extra = {"moment": np.zeros((n, 6)), "support": np.zeros(n)} if with_moment else {}
+        forces.sps_stress(sim.pos, sim.vel, sim.rho, sim.mass, sim.ff_start, sim.ff_index, sim.ff_blocks,
+                          s.pair_symmetry, h, kernels.wendland_normalisation(h, s.dim), s.smagorinsky_constant,
+                          s.isotropic_constant, s.particle_spacing_m, tau, nu_t, **extra)
+        results.append((tau, nu_t))
+    (lean_tau, lean_nu), (ref_tau, ref_nu) = results
+    assert np.abs(ref_tau).max() > 0.0 and ref_nu.max() > 0.0
+    np.testing.assert_allclose(lean_tau, ref_tau, rtol=0, atol=1e-13 * np.abs(ref_tau).max())
+    np.testing.assert_allclose(lean_nu, ref_nu, rtol=0, atol=1e-13 * ref_nu.max())
+
 def test_sps_refresh_interval_holds_the_stress_between_refreshes(physics, make_dambreak):
     """``sps.refresh_interval_steps`` N = 3 (lagged coupling, Verlet: one force pass per step): the
     pass of a step whose number is a multiple of N writes τ/ρ² and ν_t of the state it evaluated

@@ -33,6 +33,9 @@ XX, XY, XZ, YY, YZ, ZZ = 0, 1, 2, 3, 4, 5
 #: pre-pass's ν_t is read only by the time step's viscous limit, as its maximum
 EDDY_VISCOSITY_SLICES = 64
 
+#: fast-math flags of the pair loops (no "nnan" / "ninf": a NaN still reaches the failure checks)
+_FAST_MATH = {"contract", "arcp", "nsz", "reassoc"}
+
 
 @njit(cache=True, inline="always")
 def _components(arr, i, dim):
@@ -180,52 +183,104 @@ def _by_colour(block_kernel, args):
         block_kernel(colour, PAIR_COLOURS, n_threads, *args)
 
 
-@njit(cache=True, parallel=True)
-def _sps_blocks(colour, n_colours, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
-                symmetric, smoothing_length, normalisation, strain, strain_column, with_moment, moment, support):
-    """Strain-rate sums of :func:`sps_stress` for the blocks of one colour (and, with ``with_moment``,
-    the gradient correction's moment and Shepard sums of the same pairs)."""
+@njit(cache=True, inline="always")
+def _strain_pairs(a, positions, velocities, densities, masses, nbr_start, nbr_index, dim, h, normalisation,
+                  strain, strain_column, symmetric, with_moment, moment, support):
+    """Particle a's strain-rate sums over its listed pairs (formula in :func:`sps_stress`); with
+    ``symmetric`` b's share is added to row b of ``strain``.  The flags are constants in the
+    callers (:func:`_strain_blocks`, :func:`_strain_moment_blocks`), so each inlined copy has only
+    its own branches, and it is compiled with its caller's floating-point flags.
+
+    Without ``with_moment`` there is no branch on the distance: a pair of the list's skin (r ≥ 2h)
+    gets t = 1 − q/2 clamped to 0, so F = 0 and its terms are exact zeros, and
+    F = −(5 α_d/h²) t³ comes from constants (the force pass's form, :func:`_fluid_pairs`) instead
+    of a division per pair.  With ``with_moment`` the pairs beyond 2h are skipped and F and W come
+    from :mod:`kernels` pair by pair, as :func:`surfsph.sph.correction.sum_moments` evaluates
+    them, so that the moment and Shepard sums are that function's to the bit."""
+    support2 = 4.0 * h * h
+    inv_h = 1.0 / h
+    grad_scale = -5.0 * normalisation / (h * h)  # kernels.wendland_gradient_factor at r = 0
+    xa, ya, za = _components(positions, a, dim)
+    ua, va, wa = _components(velocities, a, dim)
+    vol_a = masses[a] / densities[a]
+    sxx = syy = szz = sxy = sxz = syz = 0.0
+    for k in range(nbr_start[a], nbr_start[a + 1]):
+        b = nbr_index[k]
+        rx, ry, rz, r2 = _separation(xa, ya, za, positions, b, dim)
+        if with_moment:
+            if r2 >= support2:
+                continue
+            f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
+        else:
+            t = max(1.0 - 0.5 * math.sqrt(r2) * inv_h, 0.0)
+            f = grad_scale * t * t * t
+        ub, vb, wb = _components(velocities, b, dim)
+        vx = ua - ub
+        vy = va - vb
+        vz = wa - wb
+        gx = f * rx
+        gy = f * ry
+        gz = f * rz
+        vol_b = masses[b] / densities[b]
+        sxx -= vol_b * vx * gx
+        syy -= vol_b * vy * gy
+        szz -= vol_b * vz * gz
+        sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
+        sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
+        syz -= 0.5 * vol_b * (vy * gz + vz * gy)
+        if with_moment:
+            w = wendland(math.sqrt(r2), h, normalisation)
+            add_moment_pair(moment, support, a, vol_b, f, w, rx, ry, rz)
+            if symmetric:
+                add_moment_pair(moment, support, b, vol_a, f, w, rx, ry, rz)
+        if symmetric:
+            _add_strain(strain, strain_column, b, vol_a, vx, vy, vz, gx, gy, gz)
+    _add_strain_sum(strain, strain_column, a, sxx, sxy, sxz, syy, syz, szz)
+
+
+@njit(cache=True, parallel=True, fastmath=_FAST_MATH)
+def _strain_blocks(colour, n_colours, n_threads, positions, velocities, densities, masses, nbr_start, nbr_index,
+                   block_start, symmetric, smoothing_length, normalisation, strain, strain_column):
+    """Strain-rate sums of :func:`sps_stress` for the blocks of one colour (:func:`_strain_pairs`
+    without the moments, fast-math)."""
     dim = positions.shape[1]
     h = smoothing_length
-    support2 = 4.0 * h * h
+    no_moment, no_support = np.zeros((0, 6)), np.zeros(0)
     order, part_start = deal_pair_blocks(block_start, nbr_start, colour, n_colours, n_threads)
     n_parts = part_start.size - 1
     for part in prange(n_parts):  # one part per thread, blocks dealt by cost (see _by_colour)
         for q in range(part_start[part], part_start[part + 1]):
             blk = order[q]
             for a in range(block_start[blk], block_start[blk + 1]):
-                xa, ya, za = _components(positions, a, dim)
-                ua, va, wa = _components(velocities, a, dim)
-                vol_a = masses[a] / densities[a]
-                sxx = syy = szz = sxy = sxz = syz = 0.0
-                for k in range(nbr_start[a], nbr_start[a + 1]):
-                    b = nbr_index[k]
-                    rx, ry, rz, r2 = _separation(xa, ya, za, positions, b, dim)
-                    if r2 >= support2:
-                        continue
-                    f = wendland_gradient_factor(math.sqrt(r2), h, normalisation)
-                    ub, vb, wb = _components(velocities, b, dim)
-                    vx = ua - ub
-                    vy = va - vb
-                    vz = wa - wb
-                    gx = f * rx
-                    gy = f * ry
-                    gz = f * rz
-                    vol_b = masses[b] / densities[b]
-                    sxx -= vol_b * vx * gx
-                    syy -= vol_b * vy * gy
-                    szz -= vol_b * vz * gz
-                    sxy -= 0.5 * vol_b * (vx * gy + vy * gx)
-                    sxz -= 0.5 * vol_b * (vx * gz + vz * gx)
-                    syz -= 0.5 * vol_b * (vy * gz + vz * gy)
-                    if with_moment:
-                        w = wendland(math.sqrt(r2), h, normalisation)
-                        add_moment_pair(moment, support, a, vol_b, f, w, rx, ry, rz)
-                        if symmetric:
-                            add_moment_pair(moment, support, b, vol_a, f, w, rx, ry, rz)
-                    if symmetric:
-                        _add_strain(strain, strain_column, b, vol_a, vx, vy, vz, gx, gy, gz)
-                _add_strain_sum(strain, strain_column, a, sxx, sxy, sxz, syy, syz, szz)
+                if symmetric:
+                    _strain_pairs(a, positions, velocities, densities, masses, nbr_start, nbr_index, dim, h,
+                                  normalisation, strain, strain_column, True, False, no_moment, no_support)
+                else:
+                    _strain_pairs(a, positions, velocities, densities, masses, nbr_start, nbr_index, dim, h,
+                                  normalisation, strain, strain_column, False, False, no_moment, no_support)
+
+
+@njit(cache=True, parallel=True)
+def _strain_moment_blocks(colour, n_colours, n_threads, positions, velocities, densities, masses, nbr_start,
+                          nbr_index, block_start, symmetric, smoothing_length, normalisation, strain, strain_column,
+                          moment, support):
+    """:func:`_strain_blocks` with the gradient correction's moment and Shepard sums of the same
+    pairs (:func:`_strain_pairs` with ``with_moment``, without fast-math: the sums of
+    :func:`surfsph.sph.correction.sum_moments` to the bit)."""
+    dim = positions.shape[1]
+    h = smoothing_length
+    order, part_start = deal_pair_blocks(block_start, nbr_start, colour, n_colours, n_threads)
+    n_parts = part_start.size - 1
+    for part in prange(n_parts):  # one part per thread, blocks dealt by cost (see _by_colour)
+        for q in range(part_start[part], part_start[part + 1]):
+            blk = order[q]
+            for a in range(block_start[blk], block_start[blk + 1]):
+                if symmetric:
+                    _strain_pairs(a, positions, velocities, densities, masses, nbr_start, nbr_index, dim, h,
+                                  normalisation, strain, strain_column, True, True, moment, support)
+                else:
+                    _strain_pairs(a, positions, velocities, densities, masses, nbr_start, nbr_index, dim, h,
+                                  normalisation, strain, strain_column, False, True, moment, support)
 
 
 def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, block_start, symmetric,
@@ -245,14 +300,20 @@ def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, b
     otherwise a full list, gathered.
     With ``moment`` (n, 6) and ``support`` (n) the same pair loop also adds the fluid sums of the
     kernel gradient correction (:func:`surfsph.sph.correction.sum_moments`; one neighbour pass fewer).
+
+    Without ``moment`` the pair loop is the lean one of :func:`_strain_pairs` (no branch on the
+    distance, the kernel factor from constants, compiled with the force pass's fast-math flags):
+    the same sums to round-off (≈ 1e-15 of the largest τ) and ×1.57–1.66 faster on the 3D dam
+    break (docs/validation.md §8.18); with ``moment`` the pairs are evaluated as
+    :func:`surfsph.sph.correction.sum_moments` does, which gives its sums to the bit.
     """
     _zero_columns(stress_over_rho2, stress_column, 6)
-    with_moment = moment is not None
-    if not with_moment:
-        moment, support = np.zeros((0, 6)), np.zeros(0)
-    _by_colour(_sps_blocks, (positions, velocities, densities, masses, nbr_start, nbr_index, block_start,
-                             symmetric, smoothing_length, normalisation, stress_over_rho2, stress_column,
-                             with_moment, moment, support))
+    args = (positions, velocities, densities, masses, nbr_start, nbr_index, block_start, symmetric,
+            smoothing_length, normalisation, stress_over_rho2, stress_column)
+    if moment is None:
+        _by_colour(_strain_blocks, args)
+    else:
+        _by_colour(_strain_moment_blocks, (*args, moment, support))
     _finish_sps_rows(stress_over_rho2, stress_column, densities, positions.shape[1],
                      (smagorinsky_constant * filter_width) ** 2, isotropic_constant * filter_width * filter_width,
                      eddy_viscosity)
@@ -555,9 +616,6 @@ def _analytic_walls_at_depth(xa, ya, za, dim, planes, bed_heights, bed_origin_x,
             fy += gy
             fz += gz
     return fx, fy, fz
-
-
-_FAST_MATH = {"contract", "arcp", "nsz", "reassoc"}
 
 
 @njit(cache=True, inline="always", fastmath=_FAST_MATH)
