@@ -303,8 +303,8 @@ def sps_stress(positions, velocities, densities, masses, nbr_start, nbr_index, b
 
     Without ``moment`` the pair loop is the lean one of :func:`_strain_pairs` (no branch on the
     distance, the kernel factor from constants, compiled with the force pass's fast-math flags):
-    the same sums to round-off (≈ 1e-15 of the largest τ) and ×1.57–1.66 faster on the 3D dam
-    break (docs/validation.md §8.18); with ``moment`` the pairs are evaluated as
+    the same sums to round-off (≈ 1e-15 of the largest τ) and ×1.42–1.50 faster on the 3D dam
+    breaks and the 0.04 m scene (docs/validation.md §8.18); with ``moment`` the pairs are evaluated as
     :func:`surfsph.sph.correction.sum_moments` does, which gives its sums to the bit.
     """
     _zero_columns(stress_over_rho2, stress_column, 6)
