@@ -31,7 +31,8 @@ phase on its own:
   probes            (scenes) one sample of the configured probe layout (sim.sample_now), reported
                     per node, as a share of one step, and scaled to 10^5 nodes.
 Keys: case, dim, n_fluid, n_boundary, threads, dtype (storage precision of the packed record the pair
-pass gathers; the state is float64), integrator, physics, walls, sps_coupling,
+pass gathers; the state is float64), boundary_dtype (storage of the fixed boundary particles'
+positions), integrator, physics, walls, sps_coupling,
 pair_symmetry, particle_steps_per_s, force_evaluations_per_s (fluid particles × force evaluations / s over whole
 steps), pair_interactions_per_s (ordered fluid–fluid pairs, i.e. each particle's neighbours inside
 2h + skin, + fluid–boundary pairs, inside 2h + skin/2, × evaluations / s), pair_evaluations_per_s (pairs computed: with
@@ -140,6 +141,7 @@ def build_dambreak(dim: int, n_target: int, physics: dict):
         planes = np.array([[0, 0, 0, 0, 0, 1.0], [0, 0, 0, 1.0, 0, 0], [3 * a, 0, 0, -1.0, 0, 0],
                            [0, 0, 0, 0, 1.0, 0], [0, a, 0, 0, -1.0, 0]])
     rho = hydrostatic_density(fluid[:, -1], column, s)
+    bnd = bnd.astype(s.boundary_position_dtype, copy=False)
     # handed over as scene.build_scene hands its arrays over (no second copy in the build)
     return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * dx**dim, bnd, lo, hi, walls=Walls(planes=planes),
                       copy_inputs=False)
@@ -198,7 +200,8 @@ WARM_UP_STEPS = 21
 
 def worker(case: str, size: float, variant: str, walls: str, coupling: str, steps: int,
            pair_symmetry: bool = True, record_precision: str = "float64",
-           smoothing_length_ratio: float | None = None, rounds: int = 3) -> list[dict]:
+           smoothing_length_ratio: float | None = None, rounds: int = 3,
+           boundary_position_precision: str | None = None) -> list[dict]:
     """One job.  ``case``: "dambreak3d", "test3" or "scene:<case name>" (that case's physics; then
     ``variant``, ``walls`` and ``coupling`` are ignored and reported from the case)."""
     import numba
@@ -215,6 +218,8 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         physics = _physics(variant, walls, coupling)
     physics["pair_symmetry"] = pair_symmetry
     physics["record_precision"] = record_precision
+    if boundary_position_precision is not None:
+        physics["boundary_position_precision"] = boundary_position_precision
     if smoothing_length_ratio is not None:
         physics["smoothing_length_ratio"] = smoothing_length_ratio
     numba.set_num_threads(1)
@@ -342,7 +347,8 @@ def worker(case: str, size: float, variant: str, walls: str, coupling: str, step
         line = {
             "case": label, "dim": s.dim, "n_fluid": n,
             "n_boundary": int(sim.fixed_pos.shape[0] + sim.moving_pos.shape[0]),
-            "threads": threads, "dtype": s.record_precision, "integrator": s.integrator, "physics": variant,
+            "threads": threads, "dtype": s.record_precision,
+            "boundary_dtype": s.boundary_position_precision, "integrator": s.integrator, "physics": variant,
             "walls": walls, "sps_coupling": coupling if s.sps_enabled else None,
             "wall_images": s.wall_images, "smoothing_length_ratio": s.smoothing_length_m / s.particle_spacing_m,
             "pair_symmetry": bool(s.pair_symmetry),
@@ -396,6 +402,9 @@ def main():
     ap.add_argument("--record-precision", nargs="*", choices=["float64", "float32"], default=["float64"],
                     help="storage precision of the packed particle record the pair pass gathers "
                          "(physics.record_precision; float32 = cell-relative positions); both: same jobs twice")
+    ap.add_argument("--boundary-position-precision", nargs="*", choices=["float64", "float32"], default=["-"],
+                    help="storage precision of the fixed boundary particles' positions "
+                         "(physics.boundary_position_precision; default: the config's); both: same jobs twice")
     ap.add_argument("--scene-cases", nargs="*", default=[],
                     help="named cases of config/config.yaml whose own physics the 0.04 m test-3 scene takes "
                          "(e.g. test3_mirror; default none)")
@@ -404,12 +413,13 @@ def main():
                          "config/options_3d.yaml for test3_mirror_sps5), merged as surfsph --config merges them")
     ap.add_argument("--smoothing-length-ratios", nargs="*", type=float, default=[],
                     help="h/dx for the --scene-cases jobs, one job per value (default: the case's own)")
-    ap.add_argument("--worker", nargs=10, help=argparse.SUPPRESS)
+    ap.add_argument("--worker", nargs=11, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
-        case, size, variant, walls, coupling, steps, symmetry, precision, ratio, rounds = args.worker
+        case, size, variant, walls, coupling, steps, symmetry, precision, ratio, rounds, walls_dtype = args.worker
         for line in worker(case, float(size), variant, walls, coupling, int(steps), symmetry == "on", precision,
-                           None if ratio == "-" else float(ratio), int(rounds)):
+                           None if ratio == "-" else float(ratio), int(rounds),
+                           None if walls_dtype == "-" else walls_dtype):
             print(json.dumps(line))
         return
     if args.steps < 1 or args.rounds < 1:
@@ -436,18 +446,20 @@ def main():
     jobs = [(*job, "-") for job in jobs]  # "-": the case's own h/dx
     jobs += [(f"scene:{name}", 0.04, "case", "case", "case", ratio) for name in args.scene_cases
              for ratio in ([f"{r:g}" for r in args.smoothing_length_ratios] or ["-"])]
-    jobs = [(*job, sym, prec) for job in jobs for sym in args.pair_symmetry for prec in args.record_precision]
+    jobs = [(*job, sym, prec, wprec) for job in jobs for sym in args.pair_symmetry for prec in args.record_precision
+            for wprec in args.boundary_position_precision]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
     failed = 0
-    for case, size, variant, walls, coupling, ratio, symmetry, precision in jobs:
+    for case, size, variant, walls, coupling, ratio, symmetry, precision, walls_dtype in jobs:
         steps = args.steps if case == "dambreak3d" else max(2, args.steps // 2)
         # steps 0: the job's build and warm-up alone in a throwaway process, so that the measured process
         # finds every kernel in Numba's cache (its RSS baseline and peak then hold no compiler heap)
         warm = subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
-                               "0", symmetry, precision, ratio, "1"], capture_output=True, text=True, env=env)
+                               "0", symmetry, precision, ratio, "1", walls_dtype], capture_output=True, text=True, env=env)
         proc = warm if warm.returncode else subprocess.run([sys.executable, __file__, "--worker", case, str(size), variant, walls, coupling,
-                               str(steps), symmetry, precision, ratio, str(args.rounds)], capture_output=True,
+                               str(steps), symmetry, precision, ratio, str(args.rounds), walls_dtype],
+                              capture_output=True,
                               text=True, env=env)
         if proc.returncode:
             failed += 1

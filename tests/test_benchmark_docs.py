@@ -179,7 +179,7 @@ def test_bench_solver_times_both_thread_counts_on_the_same_steps():
     of the thread count); timed one after the other they would end later and later."""
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"), NUMBA_NUM_THREADS="2")
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_solver.py"), "--worker", "dambreak3d",
-                          "3000", "av", "analytic", "prepass", "3", "on", "float64", "-", "2"],
+                          "3000", "av", "analytic", "prepass", "3", "on", "float64", "-", "2", "-"],
                          capture_output=True, text=True, env=env, cwd=ROOT)
     assert out.returncode == 0, out.stderr[-2000:]
     lines = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]

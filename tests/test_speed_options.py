@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from surfsph.sph import forces, geometry
+from surfsph.sph import forces, geometry, kernels, neighbours
 from surfsph.sph.solver import Simulation, SolverSettings, Walls, hydrostatic_density
 from surfsph.sph import runner
 
@@ -97,8 +97,9 @@ def test_wall_guard_needs_analytic_walls_and_a_range_below_dx(physics_defaults):
                        np.zeros((0, 2)), [-1.0, -1.0], [1.0, 1.0])
 
 
-def _tank(physics, dim, walls_model, width=0.3, depth=0.2, offset_x_m=0.0):
-    """A still tank of fluid on a dx lattice; ``offset_x_m`` moves the whole scene along x."""
+def _tank(physics, dim, walls_model, width=0.3, depth=0.2, offset_x_m=0.0, walls_at_float32_points=False):
+    """A still tank of fluid on a dx lattice; ``offset_x_m`` moves the whole scene along x;
+    ``walls_at_float32_points``: the boundary particles (float64) at their float32-rounded points."""
     physics = dict(physics, boundary_model=walls_model)
     s = SolverSettings.from_config(physics, dim, DX, depth_m=depth, fall_height_m=depth, still_water_level_m=depth)
     db = DX / s.boundary_spacing_ratio
@@ -120,6 +121,8 @@ def _tank(physics, dim, walls_model, width=0.3, depth=0.2, offset_x_m=0.0):
     planes[:, 0] += offset_x_m
     lo[0] += offset_x_m
     hi[0] += offset_x_m
+    if walls_at_float32_points:
+        bnd = bnd.astype(np.float32).astype(np.float64)
     return Simulation(s, fluid, np.zeros_like(fluid), rho, rho * DX**dim, bnd, lo, hi, walls=Walls(planes=planes))
 
 
@@ -376,6 +379,63 @@ def test_single_precision_record_keeps_double_precision_results(physics, dim, va
         assert scale > 0.0, key
         np.testing.assert_allclose(single[key], values, rtol=0.0, atol=6e-5 * scale, err_msg=key)
     assert not np.array_equal(single["acc"], ref["acc"])  # the float32 path really ran
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_float32_wall_positions_are_walls_at_the_rounded_points(physics, dim):
+    """``boundary_position_precision: float32`` against float64 walls on one disturbed state of a
+    particle-wall tank moved 10 m along x (the flume's scale, where a float32 coordinate rounds by
+    up to 2^-24 · 10.3 m = 6e-7 m).
+
+    * Same results as float64 walls placed at the float32-rounded points, to the bit: the stored
+      positions are only ever read in float64 arithmetic (cell sort, lists, forces).
+    * Against the unrounded walls, each wall particle moved by δ ≤ 2^-24 |x|, so a fluid particle's
+      Monaghan–Kajtar sum changes by at most n_b · max|df/dr| · δ (triangle inequality), n_b its
+      boundary neighbours and f(r) = (K/β) Φ(r/h)/r the pair force, max over the r the state
+      has (the bound is computed from this state, not tuned); and it must change (it really ran)."""
+    physics = dict(physics)
+    rng = np.random.default_rng(5 + dim)
+    out, sims = {}, {}
+    for label, precision, pre_round in (("float64", "float64", False), ("float32", "float32", False),
+                                        ("rounded", "float64", True)):
+        physics["boundary_position_precision"] = precision
+        sim = _tank(physics, dim, "particles", width=0.2, depth=0.12, offset_x_m=10.0,
+                    walls_at_float32_points=pre_round)
+        assert sim.fixed_pos.dtype == np.dtype(precision)
+        if not out:
+            out["vel0"] = rng.normal(scale=0.1, size=sim.vel.shape)
+            out["factor"] = 1.0 + rng.normal(scale=1e-3, size=sim.rho.shape)
+        sim.vel[:] = out["vel0"]
+        sim.rho *= out["factor"]
+        sim.rebuild()
+        sim.evaluate(sim.pos, sim.vel, sim.rho)
+        order = np.argsort(sim.ids)
+        out[label] = {"acc": sim.acc[order].copy(), "drho": sim.drho[order].copy()}
+        sims[label] = sim
+    for key in ("acc", "drho"):
+        np.testing.assert_array_equal(out["float32"][key], out["rounded"][key], err_msg=key)
+    # the bound: δ, n_b and the pair-force slope over the distances of this state's wall pairs
+    s64, s32 = sims["float64"], sims["float32"]
+    assert np.array_equal(np.sort(s64.ids), np.sort(s32.ids))
+    delta = float(2.0**-24 * np.abs(s64.fixed_pos).max())  # round to nearest: half an ulp ≤ 2^-24 |x|
+    start, index = neighbours.expand_runs(s64.fb_start, s64.fb_index)
+    n_b = int(np.diff(start).max())
+    a_of_pair = np.repeat(np.arange(s64.n_fluid), np.diff(start))
+    r = np.linalg.norm(s64.pos[a_of_pair] - s64.fixed_pos[index], axis=1)
+    s = s64.settings
+    h = s.smoothing_length_m
+    # K/β = k_MK g/β · max(SWL − z_a, floor) (boundary_force_depth "local"), largest for the lowest particle
+    assert s.boundary_force_depth == "local"
+    k_over_beta = s.boundary_scale * max(s.still_water_level_m - s64.pos[:, -1].min(), s.boundary_depth_floor_m)
+    grid = np.linspace(r.min(), 2.0 * h, 4001)
+    f = np.array([kernels.wendland_shape(q) for q in grid / h]) / grid
+    slope = float(np.abs(np.diff(f) / np.diff(grid)).max())
+    bound = n_b * k_over_beta * slope * delta
+    change = np.abs(out["float32"]["acc"] - out["float64"]["acc"]).max()
+    print(f"\n{dim}D float32 walls: delta {delta:.2e} m, n_b {n_b}, largest |da| {change:.3e} m/s2 of "
+          f"{np.abs(out['float64']['acc']).max():.3g}, bound {bound:.3e}")
+    assert 0.0 < change <= bound, (change, bound)
+    np.testing.assert_array_equal(out["float32"]["drho"], out["float64"]["drho"])  # MK walls add no dρ/dt
 
 
 @pytest.mark.parametrize("variant", ["sps", "av"])

@@ -97,7 +97,9 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
                        for y in (0.0, width)]
             back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), y_range=(-h2, width + h2),
                                             bed_fn=bed_fn, below_bed_m=h2)
-            fixed = np.concatenate([bed, *walls_y, back])
+            # in the solver's storage type (physics.boundary_position_precision), so that the
+            # float64 build copy is gone before the simulation allocates its work arrays
+            fixed = np.concatenate([bed, *walls_y, back]).astype(settings.boundary_position_dtype, copy=False)
             del bed, walls_y, back  # (the build's peak memory: one copy of the walls)
             piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top), y_range=(-h2, width + h2))
         else:
@@ -121,7 +123,7 @@ def build_scene(case_cfg: dict, particle_spacing_m: float, *, sample_interval_s:
         if particles:
             bed = geometry.height_field_boundary(db, (x_back, x_far), bed2, z_max_m=top)
             back = geometry.vertical_wall_x(x_end, db, (0.0, top + 0.1), bed_fn=bed2, below_bed_m=h2)
-            fixed = np.concatenate([bed, back])
+            fixed = np.concatenate([bed, back]).astype(settings.boundary_position_dtype, copy=False)
             del bed, back
             piston_particles = geometry.vertical_wall_x(x_piston, db, (-h2, top))
         else:

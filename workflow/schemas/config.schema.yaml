@@ -468,6 +468,15 @@ properties:
         type: string
         enum: [float64, float32]
         default: float64
+      boundary_position_precision:
+        description: >-
+          Storage precision of the fixed Monaghan-Kajtar boundary particles' positions (bed, side
+          and back walls; the piston's stay float64).  float64 = the reference; float32 rounds each
+          coordinate by at most 2^-24 |x| (under 1e-6 m in a flume shorter than 16 m), 12 of the 24
+          bytes a wall particle holds; every use reads the rounded values in float64 arithmetic.
+        type: string
+        enum: [float64, float32]
+        default: float64
       shifting:
         description: >-
           Particle shifting (surfsph.sph.shifting; Lind et al. 2012, J. Comput. Phys. 231, 1499, with

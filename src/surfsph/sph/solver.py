@@ -93,6 +93,7 @@ class SolverSettings:
     sps_refresh_interval_steps: int = 1
     pair_symmetry: bool = True
     record_precision: str = "float64"
+    boundary_position_precision: str = "float64"
     gradient_correction: str = "none"
     gradient_correction_support: tuple = (0.5, 0.8)
     gradient_correction_walls: str = "complement"
@@ -146,6 +147,7 @@ class SolverSettings:
             sps_refresh_interval_steps=int(physics.get("sps", {}).get("refresh_interval_steps", 1)),
             pair_symmetry=bool(physics.get("pair_symmetry", True)),
             record_precision=str(physics.get("record_precision", "float64")),
+            boundary_position_precision=str(physics.get("boundary_position_precision", "float64")),
             gradient_correction=str(kgc.get("mode", "none")),
             gradient_correction_support=tuple(float(v) for v in kgc.get("support", (0.5, 0.8))),
             gradient_correction_walls=str(kgc.get("wall_treatment", "complement")),
@@ -167,6 +169,13 @@ class SolverSettings:
             mach_limit=lim["mach_limit"],
             wall_tolerance_m=lim.get("wall_tolerance_ratio", 0.5) * particle_spacing_m,
         )
+
+    @property
+    def boundary_position_dtype(self) -> type:
+        """Storage type of the fixed boundary particles' positions (``boundary_position_precision``):
+        np.float32 rounds each coordinate by at most 2^-24 |x| (1 µm at |x| < 16 m); the arithmetic
+        that reads them stays float64."""
+        return np.float32 if self.boundary_position_precision == "float32" else np.float64
 
     @property
     def support_radius_m(self) -> float:
@@ -233,7 +242,8 @@ class Simulation:
     """Advances a WCSPH state.  Arrays are kept sorted by cell (reordered at each rebuild).
 
     ``copy_inputs`` false: the fluid arrays and the fixed boundary positions, when they are
-    C-contiguous float64 of the right shapes, become the simulation's own and are reordered in place
+    C-contiguous, of the right shapes and float64 (the boundary positions: of
+    ``settings.boundary_position_dtype``), become the simulation's own and are reordered in place
     (the caller must not use them afterwards; scene.build_scene and the benchmark's cases hand
     them over): a build then holds no second copy of them, which set its peak memory (150 B a
     fluid particle of 738 B in the 50k 3D dam break with particle walls)."""
@@ -303,8 +313,14 @@ class Simulation:
         if s.wall_guard_ratio > 0.0 and not self.analytic_walls:
             raise ValueError("physics.wall_guard_ratio > 0 needs physics.boundary_model: analytic "
                              f"(got {s.boundary_model!r}): it shapes the pre-integrated wall profile")
-        # fixed boundary: sorted once, static cell structure
-        fb = np.ascontiguousarray(fixed_boundary_positions, dtype=np.float64).reshape(-1, d)
+        # fixed boundary: sorted once, static cell structure.  Stored in float32 on request
+        # (physics.boundary_position_precision): each wall particle moves by at most 2^-24 |x| when
+        # rounded, and every use (cell sort, lists, forces) reads the same rounded values in float64
+        # arithmetic, so the walls are simply these float32-representable points
+        if s.boundary_position_precision not in ("float64", "float32"):
+            raise ValueError(f"physics.boundary_position_precision is {s.boundary_position_precision!r}; "
+                             "allowed: float64, float32")
+        fb = np.ascontiguousarray(fixed_boundary_positions, dtype=s.boundary_position_dtype).reshape(-1, d)
         n_boundary = fb.shape[0] + (0 if moving_boundary_positions is None else
                                     np.asarray(moving_boundary_positions).reshape(-1, d).shape[0])
         if n_boundary > neighbours.MAX_RUN_ENCODED_POINTS:
@@ -312,9 +328,10 @@ class Simulation:
                               f"{neighbours.MAX_RUN_ENCODED_POINTS}; use physics.boundary_model: analytic "
                               "(no boundary particles) or a coarser particle spacing")
         order, self.fixed_cell_start = sort_points(fb, self.grid)
-        if copy_inputs or not np.may_share_memory(fb, fixed_boundary_positions):
+        if copy_inputs and np.may_share_memory(fb, fixed_boundary_positions):
             self.fixed_pos = np.ascontiguousarray(fb[order])
-        else:  # handed over: sorted in place (the gather's temporary is freed before the work arrays exist)
+        else:  # handed over or converted (ours): sorted in place (the gather's temporary is freed
+            # before the work arrays exist)
             fb[...] = fb[order]
             self.fixed_pos = fb
         del order
