@@ -2,7 +2,9 @@
 
 Run: python benchmarks/bench_table.py docs/bench_solver_<date>.jsonl [more.jsonl ...]
 Lines of several files are listed in order; summary and error lines are skipped (errors are
-reported on stderr).
+reported on stderr).  Files written since the thirty-second session carry the storage of the
+fixed boundary particles' positions (``boundary_dtype``): a "wall positions" column after "walls"
+then (none in the older tables, whose walls were float64).
 """
 
 from __future__ import annotations
@@ -18,10 +20,11 @@ HEADER = ("case", "physics", "walls", "SPS", "pair symmetry", "n fluid", "n boun
           "integration", "other")
 
 
-def row(d: dict) -> str:
+def row(d: dict, walls_dtype: bool = False) -> str:
     nb = d["neighbours_per_particle"]
     speedup = d.get("speedup_2_over_1_threads")
-    cells = [d["case"], d["physics"], d["walls"], d.get("sps_coupling") or "—",
+    walls = [d["walls"], d.get("boundary_dtype", "float64") if d["walls"] == "particles" else "—"]
+    cells = [d["case"], d["physics"], *walls[:1 + walls_dtype], d.get("sps_coupling") or "—",
              "on" if d.get("pair_symmetry", False) else "off",
              f"{d['n_fluid']:,}", f"{d['n_boundary']:,}", str(d["threads"]),
              f"{d['ns_per_particle_step']:.0f}", f"{d['force_evaluations_per_s'] / 1e6:.2f}",
@@ -36,8 +39,7 @@ def main(paths: list[str]) -> int:
     if not paths:
         print(__doc__, file=sys.stderr)
         return 2
-    print("| " + " | ".join(HEADER) + " |")
-    print("|" + "---|" * len(HEADER))
+    results = []
     for path in paths:
         with open(path) as fh:
             for line in fh:
@@ -47,7 +49,13 @@ def main(paths: list[str]) -> int:
                 if "error" in d:
                     print(f"{path}: failed job {d}", file=sys.stderr)
                 elif "case" in d:
-                    print(row(d))
+                    results.append(d)
+    walls_dtype = any("boundary_dtype" in d for d in results)
+    header = HEADER[:3] + ("wall positions",) * walls_dtype + HEADER[3:]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for d in results:
+        print(row(d, walls_dtype))
     return 0
 
 

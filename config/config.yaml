@@ -114,7 +114,7 @@ physics:
   neighbour_skin_ratio: 0.1       # [assumed] Verlet skin as a fraction of the support radius 2h
   pair_symmetry: true             # half neighbour lists, each pair evaluated once for both particles (issue 7; same results to round-off); false = full lists
   record_precision: float64       # storage of the record the pair pass gathers (issue 7); float32 = cell-relative single precision, arithmetic stays float64
-  boundary_position_precision: float64  # storage of the fixed boundary particles' positions (issue 3 memory); float32 = rounded by <= 2^-24 |x|, arithmetic stays float64
+  boundary_position_precision: float32  # storage of the fixed wall particles' positions (issue 3 memory; docs/validation.md §8.19): rounded by <= 2^-24 |x| (1.4e-6 m in test 3), arithmetic stays float64; "float64" = the reference
   gradient_correction:            # kernel gradient correction (issue 3 option, off = methods.md; docs/validation.md 3c'')
     mode: none                    # "kgc": corrected pressure gradient and continuity (one more neighbour pass with SPS on, 1.19x)
     support: [0.5, 0.8]           # [assumed] blend-in between these values of the measure (top layer 0.49, bulk 0.974); [0.75, 0.95] fails the slow Biesel flume (H -9.8 %)

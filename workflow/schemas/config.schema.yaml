@@ -472,11 +472,11 @@ properties:
         description: >-
           Storage precision of the fixed Monaghan-Kajtar boundary particles' positions (bed, side
           and back walls; the piston's stay float64).  float64 = the reference; float32 rounds each
-          coordinate by at most 2^-24 |x| (under 1e-6 m in a flume shorter than 16 m), 12 of the 24
-          bytes a wall particle holds; every use reads the rounded values in float64 arithmetic.
+          coordinate by at most 2^-24 |x| (1.4e-6 m in test 3's 23.8 m flume), 12 of the 24 bytes a
+          wall particle holds; every use reads the rounded values in float64 arithmetic.
         type: string
         enum: [float64, float32]
-        default: float64
+        default: float32
       shifting:
         description: >-
           Particle shifting (surfsph.sph.shifting; Lind et al. 2012, J. Comput. Phys. 231, 1499, with

@@ -93,7 +93,7 @@ class SolverSettings:
     sps_refresh_interval_steps: int = 1
     pair_symmetry: bool = True
     record_precision: str = "float64"
-    boundary_position_precision: str = "float64"
+    boundary_position_precision: str = "float32"
     gradient_correction: str = "none"
     gradient_correction_support: tuple = (0.5, 0.8)
     gradient_correction_walls: str = "complement"
@@ -147,7 +147,7 @@ class SolverSettings:
             sps_refresh_interval_steps=int(physics.get("sps", {}).get("refresh_interval_steps", 1)),
             pair_symmetry=bool(physics.get("pair_symmetry", True)),
             record_precision=str(physics.get("record_precision", "float64")),
-            boundary_position_precision=str(physics.get("boundary_position_precision", "float64")),
+            boundary_position_precision=str(physics.get("boundary_position_precision", "float32")),
             gradient_correction=str(kgc.get("mode", "none")),
             gradient_correction_support=tuple(float(v) for v in kgc.get("support", (0.5, 0.8))),
             gradient_correction_walls=str(kgc.get("wall_treatment", "complement")),
