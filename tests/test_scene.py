@@ -61,9 +61,13 @@ def test_2d_scene_geometry_and_volume(config):
 
 
 def test_3d_scene_walls_and_bed(config):
-    """3D scene at a coarse spacing: bed, both side walls and the piston plane carry particles."""
+    """3D scene at a coarse spacing: bed, both side walls and the piston plane carry particles
+    (the geometry checked on float64 walls); and float32 walls (the default) are those points rounded."""
     case = case_config(config, "test3")
     case["particle_spacings_m"] = [0.1]
+    assert case["physics"]["boundary_position_precision"] == "float32"
+    single = build_scene(case, 0.1).simulation.fixed_pos
+    case["physics"]["boundary_position_precision"] = "float64"
     scene = build_scene(case, 0.1)
     sim = scene.simulation
     fb = sim.fixed_pos
@@ -76,6 +80,9 @@ def test_3d_scene_walls_and_bed(config):
     assert np.allclose(fb[on_bed, 2], z_bed)
     y = sim.pos[:, 1]
     assert y.min() > 0 and y.max() < width
+    assert single.dtype == np.float32 and fb.dtype == np.float64
+    rows = lambda p: p[np.lexsort(p.T[::-1])]  # noqa: E731  (the cell sort may order a rounded point differently)
+    np.testing.assert_array_equal(rows(single), rows(fb.astype(np.float32)))
 
 
 def test_2d_scene_starts_quietly(config):

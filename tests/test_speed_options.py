@@ -504,8 +504,9 @@ def test_a_boundary_particle_in_the_neighbour_skin_pushes_nothing(physics):
     h = s.smoothing_length_m
     for separation, acts in ((2.05 * h, False), (1.95 * h, True)):
         rho = np.full(1, 1000.0)
-        sim = Simulation(s, np.array([[0.2, 0.2, 0.1 + separation]]), np.zeros((1, 3)), rho, rho * DX**3,
-                         np.array([[0.2, 0.2, 0.1]]), [0.0] * 3, [0.4] * 3, walls=Walls(planes=np.zeros((0, 6))))
+        # (binary-exact coordinates: the float32 wall particle lies exactly below, so dv/dt has no x, y part)
+        sim = Simulation(s, np.array([[0.25, 0.25, 0.125 + separation]]), np.zeros((1, 3)), rho, rho * DX**3,
+                         np.array([[0.25, 0.25, 0.125]]), [0.0] * 3, [0.4] * 3, walls=Walls(planes=np.zeros((0, 6))))
         sim.rebuild()
         assert sim.fb_start[-1] == 1  # the boundary particle is in the list
         sim.evaluate(sim.pos, sim.vel, sim.rho)

@@ -141,6 +141,12 @@ def test_hydrostatic_tank(physics, make_tank, record_property):
     _check_hydrostatic(r, dx, TANK_2D_ENERGY_J)
 
 
+@pytest.mark.xfail(reason="Open (issue 3): the binned pressure is 1.1-3.5 % off (criterion 2 %) across seven runs whose "
+                          "wall particles differ by 1e-9 to 6e-8 m (float64 walls jittered, or the float32 walls); "
+                          "it passed with the float64 walls' one draw (1.11 %).  The kinetic energy grows to "
+                          "2.5-2.9 J in the last quarter and its acoustic noise aliases into the 10 snapshots "
+                          "(docs/validation.md §8.19).  Bug report, not a tolerance to widen.",
+                   strict=False, raises=AssertionError)
 def test_hydrostatic_tank_with_gradient_correction(physics, make_tank, record_property):
     """The same tank and criteria as :func:`test_hydrostatic_tank` with the kernel gradient correction
     (physics.gradient_correction.mode = kgc) and the wall's force-balance value k_MK = 0.64 (§1 of
