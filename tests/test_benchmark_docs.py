@@ -33,9 +33,10 @@ def test_readme_benchmark_table_is_the_rendered_jsonl():
                                   "docs/bench_solver_2026-12-24_dealt_list_fill.jsonl",
                                   "docs/bench_solver_2026-12-24_boundary_runs_scratch_row.jsonl",
                                   "docs/bench_solver_2026-12-24_three_colours.jsonl",
-                                  "docs/bench_solver_2026-12-24_memory.jsonl"])
+                                  "docs/bench_solver_2026-12-24_memory.jsonl",
+                                  "docs/bench_solver_2026-12-24_float32_walls.jsonl"])
 def test_readme_same_state_table_is_the_rendered_jsonl(path):
-    """The twenty-fourth to thirtieth sessions' tables (both thread counts on the same steps) are
+    """The twenty-fourth to thirty-second sessions' tables (both thread counts on the same steps) are
     the renderings of their files, and their 2-thread lines carry the rounds the median comes from."""
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_table.py"), path], cwd=ROOT,
                          capture_output=True, text=True, check=True)
