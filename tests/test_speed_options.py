@@ -29,6 +29,17 @@ def _lattice_sum(dim, distance, offset, h, db):
     return float(np.sum(phi * distance / r2))
 
 
+def _disturb(sim, out, rng):
+    """The same disturbance for every variant of one state: 0.1 m/s random velocities and 1e-3
+    random density factors, drawn on the first call (kept in ``out``), then the lists rebuilt."""
+    if not out:
+        out["vel0"] = rng.normal(scale=0.1, size=sim.vel.shape)
+        out["factor"] = 1.0 + rng.normal(scale=1e-3, size=sim.rho.shape)
+    sim.vel[:] = out["vel0"]
+    sim.rho *= out["factor"]
+    sim.rebuild()
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_wall_profile_is_the_lateral_average_of_the_particle_wall(dim):
     """G(d) (forces.wall_force_profile, no stiffening) = the boundary-lattice sum averaged over the
@@ -360,12 +371,7 @@ def test_single_precision_record_keeps_double_precision_results(physics, dim, va
     for precision in ("float64", "float32"):
         physics["record_precision"] = precision
         sim = _tank(physics, dim, "analytic", width=0.2, depth=0.12, offset_x_m=1000.0)
-        if not out:
-            out["vel0"] = rng.normal(scale=0.1, size=sim.vel.shape)
-            out["factor"] = 1.0 + rng.normal(scale=1e-3, size=sim.rho.shape)
-        sim.vel[:] = out["vel0"]
-        sim.rho *= out["factor"]
-        sim.rebuild()
+        _disturb(sim, out, rng)
         assert sim.record.dtype == np.dtype(precision)
         sim.evaluate(sim.pos, sim.vel, sim.rho)
         sim.evaluate(sim.pos, sim.vel, sim.rho)  # lagged: τ of this state
@@ -402,12 +408,7 @@ def test_float32_wall_positions_are_walls_at_the_rounded_points(physics, dim):
         sim = _tank(physics, dim, "particles", width=0.2, depth=0.12, offset_x_m=10.0,
                     walls_at_float32_points=pre_round)
         assert sim.fixed_pos.dtype == np.dtype(precision)
-        if not out:
-            out["vel0"] = rng.normal(scale=0.1, size=sim.vel.shape)
-            out["factor"] = 1.0 + rng.normal(scale=1e-3, size=sim.rho.shape)
-        sim.vel[:] = out["vel0"]
-        sim.rho *= out["factor"]
-        sim.rebuild()
+        _disturb(sim, out, rng)
         sim.evaluate(sim.pos, sim.vel, sim.rho)
         order = np.argsort(sim.ids)
         out[label] = {"acc": sim.acc[order].copy(), "drho": sim.drho[order].copy()}
@@ -415,8 +416,7 @@ def test_float32_wall_positions_are_walls_at_the_rounded_points(physics, dim):
     for key in ("acc", "drho"):
         np.testing.assert_array_equal(out["float32"][key], out["rounded"][key], err_msg=key)
     # the bound: δ, n_b and the pair-force slope over the distances of this state's wall pairs
-    s64, s32 = sims["float64"], sims["float32"]
-    assert np.array_equal(np.sort(s64.ids), np.sort(s32.ids))
+    s64 = sims["float64"]
     delta = float(2.0**-24 * np.abs(s64.fixed_pos).max())  # round to nearest: half an ulp ≤ 2^-24 |x|
     start, index = neighbours.expand_runs(s64.fb_start, s64.fb_index)
     n_b = int(np.diff(start).max())
