@@ -395,10 +395,12 @@ def test_float32_wall_positions_are_walls_at_the_rounded_points(physics, dim):
 
     * Same results as float64 walls placed at the float32-rounded points, to the bit: the stored
       positions are only ever read in float64 arithmetic (cell sort, lists, forces).
-    * Against the unrounded walls, each wall particle moved by δ ≤ 2^-24 |x|, so a fluid particle's
-      Monaghan–Kajtar sum changes by at most n_b · max|df/dr| · δ (triangle inequality), n_b its
-      boundary neighbours and f(r) = (K/β) Φ(r/h)/r the pair force, max over the r the state
-      has (the bound is computed from this state, not tuned); and it must change (it really ran)."""
+    * Against the unrounded walls, each coordinate moved by at most δ = 2^-24 max|x|, a wall particle
+      by at most √d δ, so a fluid particle's Monaghan–Kajtar sum changes by at most
+      n_b · max(|df/dr| + f/r) · √d δ (triangle inequality; f/r for the turn of the pair's direction),
+      n_b its most boundary neighbours and f(r) = (K/β) Φ(r/h)/r the pair force's magnitude, max
+      over the r the state has (the bound is computed from this state, not tuned); and it must
+      change (it really ran)."""
     physics = dict(physics)
     rng = np.random.default_rng(5 + dim)
     out, sims = {}, {}
@@ -429,8 +431,8 @@ def test_float32_wall_positions_are_walls_at_the_rounded_points(physics, dim):
     k_over_beta = s.boundary_scale * max(s.still_water_level_m - s64.pos[:, -1].min(), s.boundary_depth_floor_m)
     grid = np.linspace(r.min(), 2.0 * h, 4001)
     f = np.array([kernels.wendland_shape(q) for q in grid / h]) / grid
-    slope = float(np.abs(np.diff(f) / np.diff(grid)).max())
-    bound = n_b * k_over_beta * slope * delta
+    slope = float((np.abs(np.diff(f) / np.diff(grid)) + f[1:] / grid[1:]).max())
+    bound = n_b * k_over_beta * slope * math.sqrt(dim) * delta
     change = np.abs(out["float32"]["acc"] - out["float64"]["acc"]).max()
     print(f"\n{dim}D float32 walls: delta {delta:.2e} m, n_b {n_b}, largest |da| {change:.3e} m/s2 of "
           f"{np.abs(out['float64']['acc']).max():.3g}, bound {bound:.3e}")
