@@ -393,8 +393,13 @@ def test_float32_wall_positions_are_walls_at_the_rounded_points(physics, dim):
     particle-wall tank moved 10 m along x (the flume's scale, where a float32 coordinate rounds by
     up to 2^-24 · 10.3 m = 6e-7 m).
 
-    * Same results as float64 walls placed at the float32-rounded points, to the bit: the stored
-      positions are only ever read in float64 arithmetic (cell sort, lists, forces).
+    * Same results as float64 walls placed at the float32-rounded points, to round-off: the stored
+      positions are only ever read in float64 arithmetic (cell sort, lists, forces).  Not to the
+      bit: the float32 and float64 inputs compile to two fast-math specializations of the force
+      kernel, free to order a sum differently (a fresh compile measured 1.4e-14 m/s², 2e-16 of
+      max|dv/dt|).  Tolerance 1e-12 · max|dv/dt|: n_b ≤ 343 terms of up to ~10× the net value,
+      each rounded by 1.1e-16, bound a reordered sum's change by ≈ 4e-13 of it; float32 arithmetic
+      anywhere would round r_ab by ~1e-7 relative, 10^5 times more.
     * Against the unrounded walls, each coordinate moved by at most δ = 2^-24 max|x|, a wall particle
       by at most √d δ, so a fluid particle's Monaghan–Kajtar sum changes by at most
       n_b · max(|df/dr| + f/r) · √d δ (triangle inequality; f/r for the turn of the pair's direction),
@@ -416,7 +421,9 @@ def test_float32_wall_positions_are_walls_at_the_rounded_points(physics, dim):
         out[label] = {"acc": sim.acc[order].copy(), "drho": sim.drho[order].copy()}
         sims[label] = sim
     for key in ("acc", "drho"):
-        np.testing.assert_array_equal(out["float32"][key], out["rounded"][key], err_msg=key)
+        scale = np.abs(out["rounded"][key]).max()
+        np.testing.assert_allclose(out["float32"][key], out["rounded"][key], rtol=0.0, atol=1e-12 * scale,
+                                   err_msg=key)
     # the bound: δ, n_b and the pair-force slope over the distances of this state's wall pairs
     s64 = sims["float64"]
     delta = float(2.0**-24 * np.abs(s64.fixed_pos).max())  # round to nearest: half an ulp ≤ 2^-24 |x|
