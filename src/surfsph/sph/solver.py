@@ -313,7 +313,7 @@ class Simulation:
         if s.wall_guard_ratio > 0.0 and not self.analytic_walls:
             raise ValueError("physics.wall_guard_ratio > 0 needs physics.boundary_model: analytic "
                              f"(got {s.boundary_model!r}): it shapes the pre-integrated wall profile")
-        # fixed boundary: sorted once, static cell structure.  Stored in float32 on request
+        # fixed boundary: sorted once, static cell structure.  Stored in float32 by default
         # (physics.boundary_position_precision): each wall particle moves by at most 2^-24 |x| when
         # rounded, and every use (cell sort, lists, forces) reads the same rounded values in float64
         # arithmetic, so the walls are simply these float32-representable points
